@@ -93,6 +93,29 @@ pub fn log_cholesky_from_parameters(p: &[f64; 10]) -> Option<[f64; 10]> {
     Some([alpha, d(0), d(1), d(2), u[(0, 1)] / e, u[(1, 2)] / e, u[(0, 2)] / e, u[(0, 3)] / e, u[(1, 3)] / e, u[(2, 3)] / e])
 }
 
+/// Log-Cholesky coordinates of a consistent body, also at the edge of the consistent set: a body whose
+/// pseudo-inertia is only semidefinite (a planar body, whose largest principal moment is the sum of the other
+/// two, or a point mass) is first moved just inside, its second moment `Σ` growing by `δ I₃` (each diagonal
+/// inertia by `2 δ`) with `δ = ε max(tr Σ, 10⁻⁶ m)` for the smallest `ε` of 10⁻¹², 10⁻¹¹, ..., 10⁻³ that
+/// works. `None` for a body that is not consistent (negative mass, inertia outside the triangle inequality).
+pub fn log_cholesky_from_consistent(p: &[f64; 10]) -> Option<[f64; 10]> {
+    if let Some(theta) = log_cholesky_from_parameters(p) {
+        return Some(theta);
+    }
+    if !(p[0] > 0.0) || pseudo_inertia_min_eigenvalue(p) < -1e-12 * p[0].max(1.0) {
+        return None;
+    }
+    let scale = (0.5 * (p[4] + p[7] + p[9])).max(1e-6 * p[0]);
+    (3..=12).rev().find_map(|k| {
+        let delta = 10f64.powi(-k) * scale;
+        let mut inside = *p;
+        for i in [4, 7, 9] {
+            inside[i] += 2.0 * delta;
+        }
+        log_cholesky_from_parameters(&inside)
+    })
+}
+
 /// Parameter scales of `D` (see the module documentation) from the nominal full parameter vector.
 fn prior_scales(nominal: &[f64], bodies: usize) -> Vec<f64> {
     let mut d = vec![1.0; nominal.len()];
@@ -114,7 +137,8 @@ fn prior_scales(nominal: &[f64], bodies: usize) -> Vec<f64> {
 
 /// The consistent estimate: a full parameter vector (10 per body, then viscous and Coulomb friction) with
 /// every body's pseudo-inertia ⪰ 0. `nominal` (same layout) is the prior and the starting point; its bodies
-/// must be consistent with a positive definite pseudo-inertia.
+/// must be consistent (one at the edge of the consistent set starts just inside it:
+/// [`log_cholesky_from_consistent`]).
 pub fn consistent_estimate(normal: &NormalEquations, nominal: &[f64], bodies: usize, config: &ConsistentConfig) -> Result<Vec<f64>, SimError> {
     let p = nominal.len();
     if normal.rhs.len() != p || p < 10 * bodies {
@@ -124,8 +148,11 @@ pub fn consistent_estimate(normal: &NormalEquations, nominal: &[f64], bodies: us
     let mut theta = nominal.to_vec();
     for b in 0..bodies {
         let pb: [f64; 10] = nominal[10 * b..10 * b + 10].try_into().unwrap_or([0.0; 10]);
-        let t = log_cholesky_from_parameters(&pb).ok_or_else(|| {
-            SimError::InvalidConfig(format!("the nominal body {b} has no positive definite pseudo-inertia"))
+        let t = log_cholesky_from_consistent(&pb).ok_or_else(|| {
+            SimError::InvalidConfig(format!(
+                "the nominal body {b} is not physically consistent (smallest pseudo-inertia eigenvalue {:e})",
+                pseudo_inertia_min_eigenvalue(&pb)
+            ))
         })?;
         theta[10 * b..10 * b + 10].copy_from_slice(&t);
     }
@@ -233,5 +260,25 @@ mod tests {
         let mut bad = p;
         bad[0] = -1.0;
         assert!(log_cholesky_from_parameters(&bad).is_none());
+        assert!(log_cholesky_from_consistent(&bad).is_none());
+    }
+
+    #[test]
+    fn a_body_at_the_edge_of_the_consistent_set_starts_just_inside_it() {
+        // A thin plate (I_zz = I_xx + I_yy: Σ is singular) and a point mass off the origin.
+        let plate = taskspace_dynamics::Inertia::from_com(1.5, Vector3::new(0.0, 0.1, 0.0), Matrix3::from_diagonal(&Vector3::new(0.01, 0.02, 0.03)));
+        let point = taskspace_dynamics::Inertia::from_com(0.5, Vector3::new(0.2, 0.0, 0.0), Matrix3::zeros());
+        for body in [plate, point] {
+            let p = taskspace_dynamics::inertia_parameters(&body);
+            assert!(log_cholesky_from_parameters(&p).is_none(), "the test body must be on the edge");
+            let back = parameters_from_log_cholesky(&log_cholesky_from_consistent(&p).unwrap());
+            let size = p.iter().map(|x| x.abs()).fold(0.0, f64::max);
+            assert!(p.iter().zip(&back).all(|(a, b)| (a - b).abs() <= 1e-6 * size), "{p:?} vs {back:?}");
+            assert!(log_cholesky_from_parameters(&back).is_some());
+        }
+        // Outside the triangle inequality: no start.
+        let mut bad = taskspace_dynamics::inertia_parameters(&plate);
+        bad[9] *= 1.5;
+        assert!(log_cholesky_from_consistent(&bad).is_none());
     }
 }

@@ -6,7 +6,7 @@
 //! cargo run --release --example identify -- 7 0.5     # seed, torque noise (N m)
 //! ```
 
-use taskspace::sim::identification::{evaluate, figure8_configurations, identify, true_parameters, IdentificationConfig};
+use taskspace::sim::identification::{summarize, IdentificationConfig};
 use taskspace::sim::Robot;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -19,40 +19,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         config.data.torque_noise_std = noise.parse()?;
     }
     let robot = Robot::default_arm();
-    let truth = &robot.model;
     let d = &config.data;
     println!(
         "noise: q {} rad, q̇ {} rad/s, τ {} N m; valve lag {} s; {} s at {} Hz, filter {} Hz; seed {}",
         d.q_noise_std, d.v_noise_std, d.torque_noise_std, d.plant.valve_time_constant, d.duration, d.control_rate_hz,
         d.filter_cutoff_hz, config.seed
     );
-    let id = identify(truth, &config)?;
-    println!("base parameters: {} of {}", id.base.rank(), id.base.columns);
-    let mut conds = id.excitation.candidate_condition_numbers.clone();
+    let summary = summarize(&robot, &config, 4.0)?;
+    println!("base parameters: {} of {}", summary.base_parameters, summary.parameters);
+    let mut conds = summary.candidate_condition_numbers.clone();
     conds.sort_by(f64::total_cmp);
     println!(
         "excitation: condition number {:.1} (training), {:.1} (held-out); {} candidates from {:.1} to {:.1}",
-        id.excitation.condition_number,
-        id.excitation.validation_condition_number,
+        summary.condition_number,
+        summary.validation_condition_number,
         conds.len(),
         conds[0],
         conds[conds.len() - 1]
     );
-    println!("samples: {} training, {} held-out", id.training.len(), id.held_out.len());
-    let figure8 = figure8_configurations(&robot, 4.0)?;
-    let truth_parameters = true_parameters(truth, config.data.plant.friction_scale);
+    println!("samples: {} training, {} held-out", summary.training_samples, summary.held_out_samples);
     println!();
     println!("| estimate | held-out τ RMS (N m) | base param. error | inertial param. error | inconsistent bodies | min eig M along figure-8 | non-PD fraction |");
     println!("|---|---|---|---|---|---|---|");
-    let truth_row = evaluate("truth", truth, &id.base, &truth_parameters, &truth_parameters, truth, &id.held_out, &figure8)?;
-    for (name, est) in [("truth", None), ("nominal", Some(&id.nominal)), ("least squares", Some(&id.least_squares)), ("consistent", Some(&id.consistent))] {
-        let e = match est {
-            None => truth_row.clone(),
-            Some(est) => evaluate(name, truth, &id.base, &truth_parameters, &est.parameters, &est.model, &id.held_out, &figure8)?,
-        };
+    for (e, inconsistent) in summary.evaluations.iter().zip(&summary.inconsistent_bodies) {
         println!(
-            "| {name} | {:.4} | {:.4} | {:.4} | {} | {:.3e} | {:.3} |",
-            e.torque_rms, e.base_parameter_error, e.inertial_parameter_error, e.inconsistent_bodies(), e.mass_matrix_min_eigenvalue,
+            "| {} | {:.4} | {:.4} | {:.4} | {inconsistent} | {:.3e} | {:.3} |",
+            e.name, e.torque_rms, e.base_parameter_error, e.inertial_parameter_error, e.mass_matrix_min_eigenvalue,
             e.non_positive_definite_fraction
         );
     }

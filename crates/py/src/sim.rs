@@ -12,6 +12,7 @@ use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use taskspace_controllers::{Gains, Law};
+use taskspace_sim::identification::{summarize, IdentificationConfig};
 use taskspace_sim::{Condition, ExperimentConfig, Robot, SimError, Table, TrajectoryConfig};
 
 use crate::arrays::fixed_vector;
@@ -296,6 +297,22 @@ pub fn run_table(
     to_json("table", &table)
 }
 
+/// Identifies the inertial parameters of `robot` (`config`: the JSON of an `IdentificationConfig`) and
+/// evaluates the truth, the nominal model, least squares and the consistent estimate, checking `M(q)` along the
+/// figure-8 at `figure8_period` s per cycle; GIL released. Returns the JSON of `identification::Summary`.
+#[pyfunction]
+pub fn identification_summary(py: Python<'_>, robot: &Bound<'_, PyRobot>, config: &str, figure8_period: f64) -> PyResult<String> {
+    let config: IdentificationConfig = from_json("identification configuration", config)?;
+    if !(figure8_period.is_finite() && figure8_period > 0.0) {
+        return Err(TaskspaceError::new_err(format!("identification: figure8_period must be finite and positive, got {figure8_period}")));
+    }
+    let robot = &robot.get().robot;
+    let summary = py
+        .detach(|| guard("identification", || summarize(robot, &config, figure8_period)))?
+        .map_err(|e| sim_error("identification", &e))?;
+    to_json("identification summary", &summary)
+}
+
 /// The table (JSON) as Markdown: RMS task error in mm, a row per speed, a column per law.
 #[pyfunction]
 pub fn table_markdown(table: &str) -> PyResult<String> {
@@ -327,6 +344,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(normalize_config, m)?)?;
     m.add_function(wrap_pyfunction!(run_experiment, m)?)?;
     m.add_function(wrap_pyfunction!(run_table, m)?)?;
+    m.add_function(wrap_pyfunction!(identification_summary, m)?)?;
     m.add_function(wrap_pyfunction!(table_markdown, m)?)?;
     m.add_function(wrap_pyfunction!(table_csv, m)?)?;
     m.add_function(wrap_pyfunction!(table_json, m)?)?;

@@ -9,6 +9,7 @@ use taskspace_dynamics::{crba, regressor_with_friction, Data, Model};
 use super::consistent::pseudo_inertia_min_eigenvalue;
 use super::data::Dataset;
 use super::least_squares::BaseParameters;
+use super::{identify, true_parameters, IdentificationConfig};
 use crate::condition::Condition;
 use crate::error::SimError;
 use crate::experiment::{run_experiment, ExperimentConfig};
@@ -41,6 +42,57 @@ impl Evaluation {
     pub fn inconsistent_bodies(&self) -> usize {
         self.pseudo_inertia_min_eigenvalues.iter().filter(|&&e| e < -1e-12).count()
     }
+}
+
+/// An identification and the evaluation of its estimates: what `examples/identify.rs` prints and the report
+/// tabulates.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// The configuration that produced it.
+    pub config: IdentificationConfig,
+    /// Number of base parameters, and of parameters in all (`12 n`).
+    pub base_parameters: usize,
+    pub parameters: usize,
+    /// Condition number of the training and the held-out excitation, and of every candidate.
+    pub condition_number: f64,
+    pub validation_condition_number: f64,
+    pub candidate_condition_numbers: Vec<f64>,
+    /// Samples of training and held-out data.
+    pub training_samples: usize,
+    pub held_out_samples: usize,
+    /// Period of the figure-8 along which `M(q)` is checked (s).
+    pub figure8_period: f64,
+    /// The truth, the nominal (prior) model, least squares and the consistent estimate, in that order.
+    pub evaluations: Vec<Evaluation>,
+    /// [`Evaluation::inconsistent_bodies`] of each evaluation, in the same order.
+    pub inconsistent_bodies: Vec<usize>,
+}
+
+/// Runs [`identify`] on `robot` and evaluates the truth and the three estimates, checking `M(q)` along the
+/// figure-8 at `figure8_period` s per cycle.
+pub fn summarize(robot: &Robot, config: &IdentificationConfig, figure8_period: f64) -> Result<Summary, SimError> {
+    let truth = &robot.model;
+    let id = identify(truth, config)?;
+    let figure8 = figure8_configurations(robot, figure8_period)?;
+    let truth_parameters = true_parameters(truth, config.data.plant.friction_scale);
+    let mut evaluations =
+        vec![evaluate("truth", truth, &id.base, &truth_parameters, &truth_parameters, truth, &id.held_out, &figure8)?];
+    for (name, estimate) in [("nominal", &id.nominal), ("least-squares", &id.least_squares), ("consistent", &id.consistent)] {
+        evaluations.push(evaluate(name, truth, &id.base, &truth_parameters, &estimate.parameters, &estimate.model, &id.held_out, &figure8)?);
+    }
+    Ok(Summary {
+        config: config.clone(),
+        base_parameters: id.base.rank(),
+        parameters: id.base.columns,
+        condition_number: id.excitation.condition_number,
+        validation_condition_number: id.excitation.validation_condition_number,
+        candidate_condition_numbers: id.excitation.candidate_condition_numbers.clone(),
+        training_samples: id.training.len(),
+        held_out_samples: id.held_out.len(),
+        figure8_period,
+        inconsistent_bodies: evaluations.iter().map(Evaluation::inconsistent_bodies).collect(),
+        evaluations,
+    })
 }
 
 /// Joint configurations along the figure-8 (one every 10 control steps), tracked by Khatib's law with the exact

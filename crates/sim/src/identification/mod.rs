@@ -30,7 +30,7 @@ use crate::error::SimError;
 use crate::model_error::perturb_model;
 pub use consistent::{consistent_estimate, ConsistentConfig};
 pub use data::{collect, DataConfig, Dataset};
-pub use evaluation::{evaluate, figure8_configurations, Evaluation};
+pub use evaluation::{evaluate, figure8_configurations, summarize, Evaluation, Summary};
 pub use excitation::{design_excitation, Excitation, ExcitationConfig, FourierTrajectory};
 pub use least_squares::{least_squares, BaseParameters, NormalEquations};
 

@@ -1,4 +1,4 @@
-"""The command line: ``python -m taskspace table|simulate|figure8 ...`` (``--help`` on each)."""
+"""The command line: ``python -m taskspace table|simulate|figure8|report ...`` (``--help`` on each)."""
 
 from __future__ import annotations
 
@@ -50,7 +50,29 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--period", type=float, default=8.0, help="seconds per cycle (default 8, Fig. 2; 2 gives Fig. 3)")
     f.add_argument("--plot", required=True, help="save the figure-8 plot here")
     f.add_argument("--error-plot", default=None, help="also save the task error over time")
+
+    r = sub.add_parser("report", help="rerun the paper's study and write the report (Markdown, figures, data)")
+    r.add_argument("--out", default="docs/report", help="directory of the report (default docs/report)")
+    r.add_argument("--quick", action="store_true", help="the reduced study of the test suite (one seed, two points per sweep)")
+    r.add_argument("--workers", type=int, default=None, help="threads of the sweeps (default: one per CPU)")
     return parser
+
+
+def _report(args) -> None:
+    import dataclasses
+    import time
+
+    from .report import FULL, QUICK, build_report
+
+    settings = QUICK if args.quick else FULL
+    if args.workers is not None:
+        if args.workers < 1:
+            raise _native.TaskspaceError(f"--workers must be at least 1, got {args.workers}")
+        settings = dataclasses.replace(settings, workers=args.workers)
+    started = time.perf_counter()
+    say = lambda stage: print(f"[{time.perf_counter() - started:6.1f} s] {stage}", file=sys.stderr, flush=True)  # noqa: E731
+    path = build_report(args.out, settings, quick=args.quick, progress=say)
+    print(f"report written to {path} in {time.perf_counter() - started:.0f} s", file=sys.stderr)
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -69,6 +91,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
                 table_figure(result, args.plot)
                 print(f"plot written to {args.plot}", file=sys.stderr)
+        elif args.command == "report":
+            _report(args)
         elif args.command == "simulate":
             r = simulate(args.law, condition=args.condition, period=args.period, gains=_gains(args), seed=args.seed, model_error=args.model_error, mcap=args.mcap)
             for key, value in r.metrics.to_dict().items():

@@ -1,0 +1,319 @@
+"""The paper's conclusions, each checked against the study's numbers: every verdict of the report's discussion
+is computed here from the data, so a rerun with other settings cannot leave a stale sentence behind.
+
+Summaries of a Table I cell are over the seeds: the median RMS of the runs that did not diverge, and how many
+diverged. A law's score under a condition is the mean over the three speeds of its cells' medians (a cell with a
+diverged run scores infinity), and laws are ranked by score, best first.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional, Sequence
+
+import numpy as np
+
+from ..sim import LAWS, PAPER_PERIODS
+from .study import PAPER_TABLE_I
+
+__all__ = ["Claim", "cell", "check_claims", "law_scores", "paper_scores", "ranking", "spearman"]
+
+#: The laws that premultiply the null-space term by M (the paper's 3, 4 and 8), and the pairs that differ only
+#: in that (4 vs 5, 8 vs 7).
+M_PREMULTIPLIED = ("hsu", "acc1", "dyn2")
+M_PAIRS = (("acc1", "acc2"), ("dyn2", "dyn1"))
+#: The paper's groups: velocity based (1-2), acceleration based (3-5), torque based (6-8).
+GROUPS = {"velocity": ("vel-int", "vel"), "acceleration": ("hsu", "acc1", "acc2"), "torque": ("khatib", "dyn1", "dyn2")}
+#: Law numbers as the paper writes them.
+NUMBER = {law: i + 1 for i, law in enumerate(LAWS)}
+
+
+class Claim(dict):
+    """One checked conclusion: ``title``, ``paper`` (what the paper says), ``measured`` (what the study
+    measured, in words with the numbers), ``verdict`` (``reproduced``, ``partly reproduced`` or
+    ``not reproduced``)."""
+
+
+def cell(records: Sequence[dict], key: str = "rms_error") -> dict:
+    """Median, min and max of ``key`` over the runs of a cell that did not diverge, and the diverged count."""
+    values = [r[key] for r in records if r.get("diverged_at") is None and r.get(key) is not None]
+    diverged = sum(1 for r in records if r.get("diverged_at") is not None)
+    if not values:
+        return {"median": None, "min": None, "max": None, "diverged": diverged, "runs": len(records)}
+    return {"median": float(np.median(values)), "min": float(min(values)), "max": float(max(values)), "diverged": diverged, "runs": len(records)}
+
+
+def law_scores(table: dict, key: str = "rms_error") -> dict:
+    """Each law's mean over the speeds of its cells' medians (infinity if any run diverged)."""
+    scores = {}
+    for law in LAWS:
+        cells = [cell(table["cells"][law][str(p)], key) for p in PAPER_PERIODS]
+        scores[law] = math.inf if any(c["diverged"] or c["median"] is None for c in cells) else float(np.mean([c["median"] for c in cells]))
+    return scores
+
+
+def paper_scores() -> dict:
+    """The paper's Table I as law scores (mean over the speeds, m)."""
+    return {law: float(np.mean([PAPER_TABLE_I[p][i] for p in PAPER_PERIODS])) for i, law in enumerate(LAWS)}
+
+
+def ranking(scores: dict, laws: Sequence[str] = LAWS) -> list:
+    """``laws`` ordered best (smallest score) first."""
+    return sorted(laws, key=lambda law: (scores[law], NUMBER[law]))
+
+
+def spearman(a: dict, b: dict) -> float:
+    """Spearman's rank correlation of two law scores (1: same order, -1: reversed)."""
+    ra = {law: i for i, law in enumerate(ranking(a))}
+    rb = {law: i for i, law in enumerate(ranking(b))}
+    n = len(LAWS)
+    d2 = sum((ra[law] - rb[law]) ** 2 for law in LAWS)
+    return 1.0 - 6.0 * d2 / (n * (n * n - 1))
+
+
+def _ratio(a: float, b: float) -> Optional[float]:
+    """``a / b``, or ``None`` when it is not a finite number."""
+    r = a / b if b > 0 else math.nan
+    return r if math.isfinite(r) else None
+
+
+def _mm(x: Optional[float]) -> str:
+    return "diverged" if x is None or math.isinf(x) else f"{1e3 * x:.2f} mm"
+
+
+def _name(law: str) -> str:
+    return f"{NUMBER[law]}) {law}"
+
+
+def _exact_model(study: dict) -> Claim:
+    table = study["tables"]["ideal"]
+    worst = {}
+    above = []
+    for p in PAPER_PERIODS:
+        cells = {law: cell(table["cells"][law][str(p)]) for law in LAWS}
+        law = max(LAWS, key=lambda l: math.inf if cells[l]["median"] is None else cells[l]["median"])
+        worst[p] = (law, cells[law]["median"])
+        above += [(l, p, c["median"]) for l, c in cells.items() if c["median"] is None or c["median"] > 1e-3]
+    others = [l for l in LAWS if l not in {a[0] for a in above}]
+    other_max = max(cell(table["cells"][l][str(p)])["median"] for l in others for p in PAPER_PERIODS) if others else None
+    hydraulic_best = min(v for v in law_scores(study["tables"]["hydraulic"]).values())
+    measured = (
+        f"With the exact model (condition `ideal`) the largest RMS error is {_mm(worst[8.0][1])} at the slow speed "
+        f"({_name(worst[8.0][0])}) and {_mm(worst[2.0][1])} at the fast speed ({_name(worst[2.0][0])}); "
+    )
+    if above:
+        cells_text = ", ".join(f"{_name(l)} at {p:g} s ({_mm(v)})" for l, p, v in above)
+        measured += f"the runs above 1 mm are {cells_text}, and the other laws stay below {_mm(other_max)}. "
+    else:
+        measured += "every law stays below 1 mm at every speed. "
+    measured += (
+        f"For scale, the best law under `hydraulic` scores {_mm(hydraulic_best)} and the paper measured 10 to 56 mm."
+    )
+    if not above:
+        verdict = "reproduced"
+    elif len({a[0] for a in above}) == 1:
+        verdict = "reproduced, with one exception"
+    else:
+        verdict = "partly reproduced"
+    return Claim(
+        key="exact_model",
+        title="With an exact model all laws work equally well",
+        paper='"In numerical simulations, all the controllers worked equally well" (Sec. V).',
+        measured=measured,
+        verdict=verdict,
+        exceptions=[a[0] for a in above],
+    )
+
+
+def _law5_best(study: dict) -> Claim:
+    parts, ranks = [], {}
+    for name in ("hydraulic", "identified-ls", "identified-consistent"):
+        scores = law_scores(study["tables"][name])
+        overall = ranking(scores)
+        model_based = ranking(scores, LAWS[2:])
+        ranks[name] = (overall.index("acc2") + 1, model_based.index("acc2") + 1)
+        parts.append(
+            f"`{name}`: law 5 is {ranks[name][0]} of 8 ({_mm(scores['acc2'])}; best {_name(overall[0])} "
+            f"{_mm(scores[overall[0]])}) and {ranks[name][1]} of the 6 model-based laws 3-8"
+        )
+    if all(r[0] == 1 for r in ranks.values()):
+        verdict = "reproduced"
+    elif all(r[1] == 1 for r in ranks.values()):
+        verdict = "partly reproduced: best of the model-based laws, not overall"
+    elif any(r[1] == 1 for r in ranks.values()):
+        verdict = "partly reproduced: best of the model-based laws under some conditions"
+    else:
+        verdict = "not reproduced"
+    return Claim(
+        key="law5_best",
+        title="Law 5 (simplified acceleration control without M) is best under model error",
+        paper="Law 5 has the smallest RMS error at every speed (10.1, 11.1, 17.7 mm) and was the most promising (Sec. V).",
+        measured="; ".join(parts) + ".",
+        verdict=verdict,
+        ranks={k: list(v) for k, v in ranks.items()},
+    )
+
+
+def _hsu_hardest(study: dict) -> Claim:
+    parts, ranks = [], {}
+    for name in ("hydraulic", "identified-ls", "identified-consistent"):
+        scores = law_scores(study["tables"][name])
+        order = ranking(scores)
+        ranks[name] = order.index("hsu") + 1
+        parts.append(f"`{name}`: Hsu's law is {ranks[name]} of 8 ({_mm(scores['hsu'])}; worst {_name(order[-1])} {_mm(scores[order[-1]])})")
+    worst = [n for n, r in ranks.items() if r == 8]
+    if len(worst) == len(ranks):
+        verdict = "reproduced"
+    elif worst:
+        verdict = "partly reproduced: worst only under " + ", ".join(f"`{n}`" for n in worst)
+    else:
+        verdict = "not reproduced"
+    return Claim(
+        key="hsu_hardest",
+        title="Hsu's law is the hardest to make work",
+        paper="Hsu's law has the largest RMS error at every speed (56 mm) and its null-space term was hard to tune (Sec. V).",
+        measured="; ".join(parts) + ".",
+        verdict=verdict,
+        ranks=ranks,
+    )
+
+
+def _null_space(study: dict) -> Claim:
+    """Null-space drift (|Δq| over the measured cycles) of the laws that premultiply by M against their pairs."""
+    parts, ratios = [], {}
+    for name in ("ideal", "hydraulic", "identified-consistent"):
+        table = study["tables"][name]
+        drift = {law: float(np.median([cell(table["cells"][law][str(p)], "null_space_drift")["median"] or math.nan for p in PAPER_PERIODS])) for law in LAWS}
+        ratios[name] = {f"{a}/{b}": _ratio(drift[a], drift[b]) for a, b in M_PAIRS}
+        with_m = ", ".join(f"{_name(l)} {drift[l]:.3f}" for l in M_PREMULTIPLIED)
+        without = ", ".join(f"{_name(l)} {drift[l]:.3f}" for l in ("acc2", "dyn1", "khatib"))
+        parts.append(f"`{name}`: with M {with_m}; without {without} rad")
+    erroneous = [ratios[n] for n in ("hydraulic", "identified-consistent")]
+    larger = all(r is not None and r > 3.0 for rs in erroneous for r in rs.values())
+    grows = all(None not in (ratios["hydraulic"][k], ratios["ideal"][k]) and ratios["hydraulic"][k] > ratios["ideal"][k] for k in ratios["ideal"])
+    if larger and grows:
+        verdict = "reproduced"
+    elif larger:
+        verdict = "reproduced, but present with the exact model too"
+    else:
+        verdict = "not reproduced"
+    return Claim(
+        key="null_space",
+        title="Premultiplying the null-space term by M gives strange null-space motion",
+        paper="Laws 3, 4 and 8 showed strange null-space movement, most likely from an inaccurate M (Sec. V).",
+        measured="Median null-space drift |q(end) - q(start)| over the measured cycles (median over speeds): " + "; ".join(parts) + ".",
+        verdict=verdict,
+        ratios=ratios,
+    )
+
+
+def _skewed_figure8(study: dict) -> Optional[Claim]:
+    """The skew of the figure-8 (``study._skew``) of each group at the slow speed under the figure conditions."""
+    parts, groups_by_condition = [], {}
+    for name, runs in study["figures"].items():
+        if name == "ideal" or "8.0" not in runs:
+            continue
+        skew = {law: runs["8.0"][law]["skew"] for law in LAWS}
+        groups = {g: (None if any(skew[l] is None for l in laws) else float(np.mean([skew[l] for l in laws]))) for g, laws in GROUPS.items()}
+        groups_by_condition[name] = groups
+        parts.append(f"`{name}`: " + ", ".join(f"{g} {'—' if v is None else f'{v:.3f}'}" for g, v in groups.items()))
+    if not parts:
+        return None
+    wins = [all(g["torque"] is not None and (g[o] is None or g["torque"] > g[o]) for o in ("velocity", "acceleration")) for g in groups_by_condition.values()]
+    verdict = "reproduced" if all(wins) else ("partly reproduced" if any(wins) else "not reproduced")
+    return Claim(
+        key="skew",
+        title="The torque-based laws skew the figure-8",
+        paper='"In torque based control (controllers 6-8), we observed a slightly skewed figure 8 pattern (e.g., see Figure 2 right)" (Sec. V).',
+        measured=(
+            "Skew of the slow figure-8 (seed 1): the off-diagonal terms |A_12| + |A_21| of the affine map that best takes the "
+            "desired path onto the actual one, mean per group: " + "; ".join(parts) + "."
+        ),
+        verdict=verdict,
+        groups=groups_by_condition,
+    )
+
+
+def _model_sensitivity(study: dict) -> Optional[Claim]:
+    """The paper's conclusion that laws using more of the model are more sensitive to its errors, from the
+    model-error sweep: each group's mean growth of the RMS error from the smallest to the largest error."""
+    sweep = study["sweeps"].get("model_error")
+    if sweep is None or len(sweep["values"]) < 2:
+        return None
+    lo, hi = sweep["values"][0], sweep["values"][-1]
+    growth = {}
+    for law in LAWS:
+        at = lambda v: cell([r for r in sweep["records"] if r["law"] == law and r["value"] == v])["median"]  # noqa: E731
+        a, b = at(lo), at(hi)
+        growth[law] = None if a is None or b is None else b - a
+    groups = {g: math.inf if any(growth[l] is None for l in laws) else float(np.mean([growth[l] for l in laws])) for g, laws in GROUPS.items()}
+    text = ", ".join(f"{g} {_mm(v)}" for g, v in groups.items())
+    ordered = groups["velocity"] < groups["acceleration"] < groups["torque"]
+    verdict = "reproduced" if ordered else ("partly reproduced" if groups["velocity"] < min(groups["acceleration"], groups["torque"]) else "not reproduced")
+    return Claim(
+        key="model_sensitivity",
+        title="Laws that use more of the model are more sensitive to its errors",
+        paper='"algorithms that make sophisticated use of the robot model are in general more sensitive to errors in the robot model than simpler algorithms" (Sec. VI).',
+        measured=f"Mean growth of the RMS error from model error {lo:g} to {hi:g} (fast figure-8, `{study['settings']['sweep_base']}` otherwise), by group: {text}.",
+        verdict=verdict,
+        growth=growth,
+        groups={g: (None if math.isinf(v) else v) for g, v in groups.items()},
+    )
+
+
+def _noise_sensitivity(study: dict) -> Optional[Claim]:
+    """The paper's remark that velocity noise limited the velocity laws, from the sensor-noise sweep: each
+    group's mean factor of growth of the RMS error from the condition's noise to the largest swept multiple."""
+    sweep = study["sweeps"].get("sensor_noise")
+    if sweep is None or 1.0 not in sweep["values"] or max(sweep["values"]) <= 1.0:
+        return None
+    hi = max(sweep["values"])
+    factor = {}
+    for law in LAWS:
+        at = lambda v: cell([r for r in sweep["records"] if r["law"] == law and r["value"] == v])  # noqa: E731
+        a, b = at(1.0), at(hi)
+        factor[law] = None if a["median"] is None else (math.inf if b["median"] is None or b["diverged"] else b["median"] / a["median"])
+    groups = {g: math.inf if any(factor[l] is None or math.isinf(factor[l]) for l in laws) else float(np.mean([factor[l] for l in laws])) for g, laws in GROUPS.items()}
+    text = ", ".join(f"{g} x{v:.2f}" if math.isfinite(v) else f"{g}: a run diverged" for g, v in groups.items())
+    most = max(groups, key=groups.get)
+    verdict = "reproduced" if most == "velocity" else "not reproduced"
+    return Claim(
+        key="noise_sensitivity",
+        title="Sensor noise limits the velocity laws",
+        paper='The velocity laws could not take a higher task gain "due to too high velocity gains and also noise in the velocity measurements" (Sec. V).',
+        measured=f"Mean growth factor of the RMS error from the condition's noise to {hi:g} times it (same gains, fast figure-8), by group: {text}.",
+        verdict=verdict,
+        factor={k: (None if v is None or math.isinf(v) else v) for k, v in factor.items()},
+    )
+
+
+def _ordering(study: dict) -> Claim:
+    paper = paper_scores()
+    rhos = {name: spearman(law_scores(study["tables"][name]), paper) for name in ("hydraulic", "identified-ls", "identified-consistent")}
+    velocity = {name: max(law_scores(study["tables"][name])[l] for l in GROUPS["velocity"]) for name in rhos}
+    text = ", ".join(f"`{n}` {rho:+.2f}" for n, rho in rhos.items())
+    vel_text = ", ".join(f"`{n}` at most {_mm(v)}" for n, v in velocity.items())
+    verdict = "reproduced" if min(rhos.values()) > 0.7 else ("partly reproduced" if max(rhos.values()) > 0.3 else "not reproduced")
+    return Claim(
+        key="ordering",
+        title="The order of the laws in Table I",
+        paper="Best to worst: 5, 6, 1, 2, 7, 8, 4, 3; the velocity laws 1-2 measured 18-25 mm.",
+        measured=f"Spearman rank correlation of the law scores with the paper's: {text}. The velocity laws score {vel_text}.",
+        verdict=verdict,
+        rho=rhos,
+    )
+
+
+def check_claims(study: dict) -> list:
+    """Every checked conclusion, in the order the report discusses them."""
+    claims = [
+        _exact_model(study),
+        _law5_best(study),
+        _hsu_hardest(study),
+        _skewed_figure8(study),
+        _null_space(study),
+        _model_sensitivity(study),
+        _noise_sensitivity(study),
+        _ordering(study),
+    ]
+    return [c for c in claims if c is not None]

@@ -1,0 +1,464 @@
+"""The report's Markdown, written from the study's data and the checked claims. Numbers come only from the
+study; the paper's Table I is the one table typed in (``study.PAPER_TABLE_I``)."""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+from ..sim import LAWS, PAPER_PERIODS
+from .claims import NUMBER, cell, law_scores, ranking
+from .study import PAPER_TABLE_I, TABLE_CONDITIONS
+
+__all__ = ["COMMAND", "render"]
+
+#: The command that regenerates the committed report.
+COMMAND = "python -m taskspace report --out docs/report"
+
+_SPEEDS = {8.0: "slow (8 s)", 4.0: "medium (4 s)", 2.0: "fast (2 s)"}
+_HEADER = "| speed | " + " | ".join(f"{NUMBER[l]}) {l}" for l in LAWS) + " |\n|---|" + "---|" * len(LAWS) + "\n"
+
+def _mechanism(study: dict, law: str, condition: str, *, skew: bool = False) -> str:
+    """The mechanism runs of ``law`` under ``condition`` as a sentence: their RMS errors (and skews)."""
+    runs = [m for m in study["mechanisms"] if m["law"] == law and m["condition"] == condition]
+    parts = []
+    for m in runs:
+        if m["diverged_at"] is not None:
+            parts.append(f"{m['label']} diverged")
+        else:
+            parts.append(f"{m['label']} {_mm(m['rms_error'])} mm" + (f" (skew {m['skew']:.3f})" if skew else ""))
+    return f"RMS error under `{condition}` at {runs[0]['period']:g} s per cycle, seed 1: " + ", ".join(parts) + "."
+
+
+def _scores_range(study: dict, condition: str, laws) -> str:
+    scores = [v for law, v in law_scores(study["tables"][condition]).items() if law in laws and math.isfinite(v)]
+    return f"{_mm(min(scores), 1)} to {_mm(max(scores), 1)} mm" if scores else "no finite score"
+
+
+def _sweep_range(study: dict, sweep: str, value: float, laws) -> Optional[str]:
+    """The range of the medians of ``laws`` at one point of a sweep, or ``None`` if the sweep lacks it."""
+    if sweep not in study["sweeps"] or value not in study["sweeps"][sweep]["values"]:
+        return None
+    records = study["sweeps"][sweep]["records"]
+    medians = [cell([r for r in records if r["law"] == law and r["value"] == value])["median"] for law in laws]
+    medians = [m for m in medians if m is not None]
+    return f"{_mm(min(medians), 1)} to {_mm(max(medians), 1)} mm" if medians else None
+
+
+def _friction_sentence(study: dict) -> str:
+    exact = _sweep_range(study, "model_error", 0.0, LAWS[2:])
+    frictionless = _sweep_range(study, "friction", 0.0, LAWS[2:])
+    parts = []
+    if exact:
+        parts.append(f"with the exact model (model error 0) laws 3-8 still score {exact}")
+    if frictionless:
+        parts.append(f"without friction (friction 0, 20 % model error) {frictionless}")
+    if not parts:
+        return ""
+    return " In the sweeps at the fast speed, " + "; ".join(parts) + ": the joint friction that no law models is a torque error of this kind too."
+
+
+def _rate_sentence(study: dict) -> str:
+    """The velocity laws at the slowest swept control rate against the base condition's."""
+    if "control_rate" not in study["sweeps"]:
+        return ""
+    rates = study["sweeps"]["control_rate"]["values"]
+    base = study["setup"]["conditions"][study["settings"]["sweep_base"]]["control_rate_hz"]
+    slow, at_base = _sweep_range(study, "control_rate", min(rates), LAWS[:2]), _sweep_range(study, "control_rate", base, LAWS[:2])
+    if slow is None or at_base is None or min(rates) == base:
+        return ""
+    return (
+        f" A slow servo hurts them too, through the numerical differentiation of q̇_r in (12): at {min(rates):g} Hz "
+        f"laws 1-2 score {slow}, at {base:g} Hz {at_base} (control-rate sweep)."
+    )
+
+
+def _skew_cause(study: dict) -> str:
+    """What the Khatib mechanism runs say about the cause of the skew."""
+    runs = {m["label"]: m for m in study["mechanisms"] if m["law"] == "khatib"}
+    base, exact = runs.get("Khatib's law under `hydraulic`"), runs.get("with the exact model")
+    if not base or not exact or base["skew"] is None or exact["skew"] is None:
+        return ""
+    if exact["skew"] < 0.5 * base["skew"]:
+        return "The skew goes with the model error, as the paper presumed."
+    return (
+        "The exact model does not remove the skew, so this simulation does not support the paper's explanation: "
+        "the offsets and distortions of the paths of laws 6-8 (Figs. 2 and 3, right) come from the friction and "
+        "the model error together, not from a shear of M̄ alone."
+    )
+
+
+def _why(key: str, study: dict) -> str:
+    """Why a conclusion comes out as it does here: the mechanism, with the runs that test it."""
+    if key == "exact_model":
+        return (
+            "With the exact model, laws 3, 4, 6, 7 and 8 make the task acceleration equal its reference exactly "
+            "(the controllers crate tests this to 1e-12), and laws 1 and 2 servo the joints around an exact inverse "
+            "kinematics; what remains is the discretisation of the 500 Hz controller. Law 5 differs by "
+            "construction: its null-space torque (I - J†J)(-K_qd q̇ - α∇g) is not dynamically consistent and "
+            "reaches the task through J M⁻¹ (I - J†J) ξ₂, the interference term of (42), which grows with the "
+            "joint velocities and so with the speed. Switching that torque off removes the error: "
+            + _mechanism(study, "acc2", "ideal")
+            + " The paper expected this interference and found it insignificant on the real robot, where errors of "
+            "centimetres hide it."
+        )
+    if key == "law5_best":
+        return (
+            "The model-based laws 3-8 see the inertial error through M and h, scaled by the task gains (K_p = 100, "
+            "K_d = 20 for every law): a torque error d leaves a task error of about J M⁻¹ d / K_p. Laws 4 and 5 use "
+            "M in the task term M J†(ẍ_r - J̇q̇) only (law 4 also in its null-space term); laws 6-8 invert M in "
+            "M̄ = (J M⁻¹ Jᵀ)⁻¹ and J̄, so its error changes both the task force and the decoupling. Laws 1 and 2 see the model only "
+            "in the feed-forward of a joint servo whose gains (SL's K_qd and K_qp, in N m per rad/s and per rad) "
+            "are stiff against this 9 kg arm's inertia, so the same torque error costs them less."
+            + _friction_sentence(study)
+            + " On the real arm "
+            "the velocity laws were limited by how high the task gain could go before velocity noise and the "
+            "hydraulics made them unstable (Sec. V); the sensitivity sweeps show how much of that the simulated "
+            "noise, valve and control rate reproduce."
+        )
+    if key == "hsu_hardest":
+        return (
+            "Hsu's law premultiplies its null-space acceleration by M and needs J̇† (analytic here; the paper "
+            "differentiated numerically and suffered the noise). With the least-squares model, whose M is not "
+            "positive definite along the figure-8 (see Identification), the null-space term is what breaks it: "
+            + _mechanism(study, "hsu", "identified-ls")
+            + " With a consistent or a perturbed model, M stays positive definite and the law is one model-based law among others."
+        )
+    if key == "skew":
+        return (
+            "In theory, laws 6-8 compute the task force with the model's task-space inertia M̄ = (J M⁻¹ Jᵀ)⁻¹, and "
+            "the true hand accelerates by J M_true⁻¹ Jᵀ M̄ times what was asked: not the identity when M is wrong, "
+            "so a force meant for one direction of the plane also moves the hand along the other. That is the "
+            "paper's presumed cause (\"due to inaccuracies of the estimated inertia matrix\"). Switching the "
+            "imperfections off one at a time tests it: "
+            + _mechanism(study, "khatib", "hydraulic", skew=True)
+            + " "
+            + _skew_cause(study)
+        )
+    if key == "null_space":
+        return (
+            "Laws 3, 4 and 8 command their null-space behaviour through M: M (I - J†J) ξ in the acceleration laws, "
+            "M N ξ in law 8. An error in M, in particular in its off-diagonal coupling, turns the posture gradient "
+            "and the joint damping into motion of other joints, and since the task does not see the null space "
+            "nothing corrects it: the posture wanders from cycle to cycle. Laws 5 and 7 apply the same null-space "
+            "terms without M, and Khatib's law projects a torque. The posture plots show the motion over time."
+        )
+    if key == "noise_sensitivity":
+        return (
+            "The velocity laws put the measured q and q̇ straight into a stiff joint servo, K_qp (q_r - q) + "
+            "K_qd (q̇_r - q̇) (law 2 has the damping only), and (12) differentiates q̇_r, computed from the noisy "
+            "measured position, numerically: the noise is amplified by 1/Δt. The model-based laws see the noise "
+            "through the task gains and M. At the condition's noise this costs the velocity laws little; with "
+            "noisier sensors their error grows fastest." + _rate_sentence(study)
+        )
+    if key == "model_sensitivity":
+        return (
+            "The sweep varies only the controller's inertial model error; the hydraulic plant, friction and noise "
+            "stay. The curves per law are in the sensitivity figure."
+        )
+    if key == "ordering":
+        return (
+            "Under `hydraulic` the model-based laws 3-8 score "
+            + _scores_range(study, "hydraulic", LAWS[2:])
+            + ", the size of the paper's errors (10 to 56 mm), but the order differs. The simulator reproduces "
+            "the imperfections it models (inertial errors, a first-order valve, friction, white sensor noise, a "
+            "discrete controller) and not the ones it does not (the real pressure dynamics, valve nonlinearity, "
+            "stiction, sensor offsets, and the gains the paper does not report). Under the modelled imperfections "
+            "the velocity laws score " + _scores_range(study, "hydraulic", LAWS[:2]) + ", which the paper did not "
+            "find on its robot. The gains are one set for all laws (`Gains::default`), not tuned for any of them."
+        )
+    raise KeyError(key)
+
+
+def _mm(x: Optional[float], digits: int = 2) -> str:
+    return "—" if x is None else f"{1e3 * x:.{digits}f}"
+
+
+def _cell_text(c: dict, digits: int = 2) -> str:
+    if c["median"] is None:
+        return f"diverged ({c['diverged']}/{c['runs']})"
+    text = _mm(c["median"], digits)
+    if c["runs"] > 1 and c["max"] - c["min"] > 0.5 * 10 ** -(digits + 3):
+        text += f" [{_mm(c['min'], digits)}–{_mm(c['max'], digits)}]"
+    if c["diverged"]:
+        text += f", {c['diverged']}/{c['runs']} diverged"
+    return text
+
+
+def _paper_table() -> str:
+    rows = "".join(f"| {_SPEEDS[p]} | " + " | ".join(f"{1e3 * v:.1f}" for v in PAPER_TABLE_I[p]) + " |\n" for p in PAPER_PERIODS)
+    return _HEADER + rows
+
+
+def _condition_table(table: dict, digits: int) -> str:
+    rows = ""
+    for p in PAPER_PERIODS:
+        rows += f"| {_SPEEDS[p]} | " + " | ".join(_cell_text(cell(table["cells"][law][str(p)]), digits) for law in LAWS) + " |\n"
+    return _HEADER + rows
+
+
+def _ranking_line(name: str, table: dict) -> str:
+    scores = law_scores(table)
+    order = ranking(scores)
+    return f"Ranking under `{name}` (mean over the speeds of the medians), best first: " + ", ".join(f"{NUMBER[l]}" for l in order) + "."
+
+
+def _settings_rows(c: dict) -> list:
+    model = c["controller_model"]
+    if model["kind"] == "perturbed":
+        model_text = f"perturbed by up to {100 * model['magnitude']:g} % (mass, COM, inertia; consistent)"
+    elif model["kind"] == "identified":
+        model_text = f"identified, {model['estimator']} (nominal error {100 * model['identification']['nominal_error']:g} %, {model['identification']['data']['duration']:g} s of data)"
+    else:
+        model_text = model["kind"]
+    p, s = c["plant"], c["sensors"]
+    return [
+        model_text,
+        f"{1e3 * p['valve_time_constant']:g} ms",
+        f"{p['friction_scale']:g} x URDF",
+        f"{s['q_noise_std']:g} rad, {s['v_noise_std']:g} rad/s",
+        f"{c['control_rate_hz']:g} Hz",
+        f"{p['integrator']} at {p['rate_hz']:g} Hz",
+        c["engine"],
+    ]
+
+
+def _settings_table(conditions: dict) -> str:
+    head = "| condition | controller's model | valve lag | friction | noise q, q̇ | control | plant | engine |\n|---|---|---|---|---|---|---|---|\n"
+    return head + "".join(f"| `{name}` | " + " | ".join(_settings_rows(c)) + " |\n" for name, c in conditions.items())
+
+
+def _sweep_table(sweep: dict, name: str) -> str:
+    scale, unit = (1e3, " ms") if name == "valve_lag" else (1.0, "")
+    head = "| value | " + " | ".join(f"{NUMBER[l]}) {l}" for l in LAWS) + " |\n|---|" + "---|" * len(LAWS) + "\n"
+    rows = ""
+    for v in sweep["values"]:
+        cells = [cell([r for r in sweep["records"] if r["law"] == law and r["value"] == v]) for law in LAWS]
+        rows += f"| {v * scale:g}{unit} | " + " | ".join(_cell_text(c) for c in cells) + " |\n"
+    return head + rows
+
+
+def _first_divergences(study: dict) -> list:
+    """Per sweep and law, the first swept value at which a run diverged."""
+    out = []
+    for name, sweep in study["sweeps"].items():
+        for law in LAWS:
+            for v in sweep["values"]:
+                runs = [r for r in sweep["records"] if r["law"] == law and r["value"] == v]
+                bad = sum(r["diverged_at"] is not None for r in runs)
+                if bad:
+                    out.append((name, law, v, bad, len(runs)))
+                    break
+    return out
+
+
+def _null_space_table(study: dict) -> str:
+    names = [n for n in TABLE_CONDITIONS]
+    head = "| law | " + " | ".join(f"drift `{n}` (rad)" for n in names) + " |\n|---|" + "---|" * len(names) + "\n"
+    rows = ""
+    for law in LAWS:
+        vals = []
+        for n in names:
+            c = cell(study["tables"][n]["cells"][law]["4.0"], "null_space_drift")
+            vals.append("diverged" if c["median"] is None else f"{c['median']:.4f}")
+        rows += f"| {NUMBER[law]}) {law} | " + " | ".join(vals) + " |\n"
+    return head + rows
+
+
+def _posture_table(study: dict) -> str:
+    names = list(study["figures"])
+    head = "| law | " + " | ".join(f"RMS |q - q_rest| `{n}`, 8 s (rad)" for n in names) + " |\n|---|" + "---|" * len(names) + "\n"
+    rows = ""
+    for law in LAWS:
+        vals = [study["figures"][n]["8.0"][law]["posture_rms"] for n in names]
+        rows += f"| {NUMBER[law]}) {law} | " + " | ".join("diverged" if v is None else f"{v:.3f}" for v in vals) + " |\n"
+    return head + rows
+
+
+def _contact_table(scenario: dict) -> str:
+    head = "| law | RMS error (mm) | peak contact force (N) | peak torque (N m) | recovery (s) | windup max abs(q_r - q) (rad) | diverged |\n|---|---|---|---|---|---|---|\n"
+    rows = ""
+    for law in LAWS:
+        r = scenario["runs"][law]
+        c = r.get("contact") or {}
+        fmt = lambda v, f: "—" if v is None else format(v, f)  # noqa: E731
+        diverged = "—" if r["diverged_at"] is None else f"at {r['diverged_at']:.2f} s: {r['divergence']}"
+        recovery = c.get("recovery_time")
+        recovery_text = ("never" if r["diverged_at"] is not None or c else "—") if recovery is None else f"{recovery:.3f}"
+        rows += (
+            f"| {NUMBER[law]}) {law} | {_mm(r['rms_error'])} | {fmt(c.get('peak_contact_force'), '.1f')} | "
+            f"{fmt(c.get('peak_torque'), '.1f')} | {recovery_text} | {fmt(c.get('windup'), '.3f')} | {diverged} |\n"
+        )
+    return head + rows
+
+
+def _contact_text(study: dict) -> str:
+    obstacle = study["contact"]["obstacle"]
+    o = obstacle["condition"]["obstacle"]
+    diverged = [l for l in LAWS if obstacle["runs"][l]["diverged_at"] is not None]
+    recovered = [obstacle["runs"][l]["contact"]["recovery_time"] for l in LAWS if l not in diverged and obstacle["runs"][l].get("contact")]
+    recovered = [r for r in recovered if r is not None]
+    text = (
+        f"A rigid box (half extents {o['half_extents']} m, centre {o['center']}) blocks the hand on the right lobe of "
+        f"the {study['settings']['contact_period']:g} s figure-8 until {o['release_time']:g} s, then moves away "
+        f"(`contact` condition: exact model, no noise, rapier for the contact). "
+    )
+    if diverged:
+        text += "Diverged: " + ", ".join(f"{NUMBER[l]}) {l} at {obstacle['runs'][l]['diverged_at']:.2f} s" for l in diverged) + ". "
+    if "vel-int" in diverged:
+        w = obstacle["runs"]["vel-int"]["contact"]["windup"]
+        text += (
+            f"Law 1 integrates its reference posture q_r from the commanded velocity while the arm cannot move, so q_r "
+            f"runs away from q (windup {w:.2f} rad) and the stiff joint servo K_qp (q_r - q) pushes ever harder: "
+            "the drawback the paper names for joint velocity integration. "
+        )
+    if recovered:
+        text += f"The other laws press with a bounded force and recover tracking within {min(recovered):.2f}-{max(recovered):.2f} s of the release. "
+    p = study["settings"]["push"]
+    text += f"The push scenario applies {p['force']} N to `{p['link']}` for {p['duration']:g} s at {p['start']:g} s, with no obstacle."
+    return text
+
+
+def _identification(summary: dict) -> str:
+    head = "| estimate | held-out torque RMS (N m) | base parameter error | inertial parameter error | inconsistent bodies | min eigenvalue of M on the figure-8 | share of figure-8 postures with M not PD |\n|---|---|---|---|---|---|---|\n"
+    rows = ""
+    for e, bad in zip(summary["evaluations"], summary["inconsistent_bodies"]):
+        rows += (
+            f"| {e['name']} | {e['torque_rms']:.4f} | {e['base_parameter_error']:.4f} | {e['inertial_parameter_error']:.4f} | {bad} | "
+            f"{e['mass_matrix_min_eigenvalue']:.3e} | {e['non_positive_definite_fraction']:.2f} |\n"
+        )
+    c = summary["config"]
+    text = (
+        f"Seed {c['seed']}: {summary['base_parameters']} base parameters of {summary['parameters']}; the excitation "
+        f"(best of {len(summary['candidate_condition_numbers'])} Fourier trajectories) has condition number "
+        f"{summary['condition_number']:.1f}, the held-out one {summary['validation_condition_number']:.1f}; "
+        f"{summary['training_samples']} training and {summary['held_out_samples']} held-out samples, torque noise "
+        f"{c['data']['torque_noise_std']:g} N m. M is checked along the {summary['figure8_period']:g} s figure-8.\n\n"
+    )
+    return text + head + rows
+
+
+def _list(values) -> str:
+    return ", ".join(f"{v:g}" for v in values)
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60:.1f} min"
+
+
+def render(study: dict, claims: list, figures: dict, *, quick: bool) -> str:
+    """The whole report as Markdown (figures linked relative to the report)."""
+    s = study["settings"]
+    setup = study["setup"]
+    robot = setup["robot"]
+    timing = study["timing"]
+    g = setup["gains"]
+    traj = setup["trajectory"]
+    out = []
+    w = out.append
+    w("# Which redundancy-resolution law on an imperfect arm? Nakanishi et al. (2005) in simulation\n\n")
+    w(
+        f"Generated by `{COMMAND}{' --quick' if quick else ''}` (taskspace {study['machine']['taskspace']}, Python "
+        f"{study['machine']['python']}) in {_duration(timing['total'])} of experiments on {study['machine']['cpus']} CPUs. "
+        "Every number below is computed from the runs this command makes, with the settings stated in "
+        "[Settings](#settings); `data/study.json` holds them all, with every condition's complete configuration. "
+        "The only typed-in numbers are the paper's Table I.\n\n"
+    )
+    if quick:
+        w("> This is the reduced study of the test suite (one seed, two points per sweep, a shorter identification); its numbers are not the committed report's.\n\n")
+    w(
+        "The question is the paper's: which redundancy-resolution law should one use on a real, imperfectly modelled "
+        "arm, and why? The eight laws of the paper track a figure-8 with the simulated 7-DOF hydraulic arm under "
+        "conditions from ideal to identified models, and each of the paper's conclusions is checked against the numbers.\n\n"
+    )
+    w("## Summary\n\n| the paper's conclusion | here |\n|---|---|\n")
+    for c in claims:
+        w(f"| {c['title']} | **{c['verdict']}** |\n")
+    w("\nThe evidence for each verdict is in the [Discussion](#discussion).\n\n")
+
+    w("## Setup\n\n")
+    w(
+        f"- **Robot**: the bundled `{robot['name']}` ({robot['dof']} DOF, moving mass {robot['moving_mass']:.2f} kg), "
+        f"task point `{robot['task_frame']}`, rest posture {robot['rest']} rad.\n"
+        f"- **Task**: a figure-8 of {2 * traj['half_width']:g} m x {2 * traj['half_height']:g} m in the frontal plane around "
+        f"the hand's rest position at {', '.join(_SPEEDS[p] for p in setup['periods'])} per cycle. The phase rate ramps up "
+        f"over the first period; the RMS error is over the {traj['cycles']} whole cycles after it.\n"
+        f"- **Gains** (one set for every law, `Gains::default`): K_p = {g['kp']:g}, K_d = {g['kd']:g}, α = {g['alpha']:g}, "
+        f"K_qd = {g['kqd']}, K_qp = {g['kqp']}, K_N = {g['kn']}, K_w = {g['kw']}, q_rest = {g['q_rest']}; "
+        f"Hsu's J̇† {g['hsu_pinv_rate']}; regularisation {g['regularization']}.\n"
+        f"- **Conditions** of Table I (seed 1 shown; every seed's is in `data/study.json`):\n\n"
+    )
+    w(_settings_table(setup["conditions"]))
+    w(
+        f"\nSeeds {_list(s['table_seeds'])}: each seed draws its own model error (or, for the identified conditions, its own "
+        "identification: nominal model, excitation and noise) and its own sensor noise. `ideal` depends on no seed.\n\n"
+    )
+
+    w("## Table I\n\nRMS task error in mm. The paper's, measured on the Sarcos Master Arm:\n\n")
+    w(_paper_table())
+    for name in TABLE_CONDITIONS:
+        digits = 3 if name == "ideal" else 2
+        w(f"\nSimulated, condition `{name}`: median over seeds [min–max]\n\n")
+        w(_condition_table(study["tables"][name], digits))
+        w("\n" + _ranking_line(name, study["tables"][name]) + "\n")
+    w(f"\nThe paper's ranking (same scoring), best first: 5, 6, 1, 2, 7, 8, 4, 3.\n\n![Table I]({'figures/' + figures['table']})\n\n")
+
+    w("## Figures 2 and 3\n\n")
+    w("The paper's Figs. 2 and 3 show the end-point paths of the slow and the fast figure-8 on the real robot; here the same plots from the simulation (seed 1), grouped like the paper's panels.\n\n")
+    for name in s["figure_conditions"]:
+        w(f"![Fig. 2, {name}](figures/{figures['fig2_' + name]})\n\n![Fig. 3, {name}](figures/{figures['fig3_' + name]})\n\n")
+        w(f"![Task error, {name}](figures/{figures['error_' + name]})\n\n")
+
+    w("## Discussion\n\n")
+    for c in claims:
+        w(f"### {c['title']}\n\n- **Paper**: {c['paper']}\n- **Measured**: {c['measured']}\n- **Verdict**: {c['verdict']}.\n\n{_why(c['key'], study)}\n\n")
+    w(
+        "### What this does not show\n\n"
+        "The simulator's imperfections are the ones it models, each documented and swept below. It has no model of "
+        "the real hydraulics beyond a first-order valve, and the paper does not report its gains; so the "
+        "simulated order of the laws is evidence about those modelled imperfections with these gains, not a "
+        "prediction of the real arm.\n\n"
+    )
+
+    w("## Sensitivity\n\n")
+    w(
+        f"Each sweep varies one setting of `{s['sweep_base']}` at the {s['sweep_period']:g} s figure-8, over seeds "
+        f"{_list(s['sweep_seeds'])}: the inertial model error, the valve time constant, the sensor noise (q and q̇ noise "
+        "together, as a multiple of the condition's), the control rate (the plant stays at 2 kHz), and the joint "
+        "friction that no controller models (as a multiple of the URDF's). "
+        "Cells: median RMS error in mm [min–max over seeds].\n\n"
+    )
+    w(f"![Sensitivity](figures/{figures['sweeps']})\n\n")
+    for name, sweep in study["sweeps"].items():
+        w(f"**{sweep['label']}**\n\n{_sweep_table(sweep, name)}\n")
+    div = _first_divergences(study)
+    if div:
+        w("First divergences: " + "; ".join(f"{NUMBER[l]}) {l} at {name.replace('_', ' ')} {v:g} ({bad}/{n} seeds)" for name, l, v, bad, n in div) + ".\n\n")
+    else:
+        w("No run of the sweeps diverged.\n\n")
+
+    w("## Null-space motion\n\nNull-space drift |q(end) - q(start)| over the measured cycles at the medium speed (median over seeds), and the RMS distance of the posture from q_rest over the slow run:\n\n")
+    w(_null_space_table(study) + "\n" + _posture_table(study) + "\n")
+    for name in s["figure_conditions"]:
+        w(f"![Posture, {name}](figures/{figures['posture_' + name]})\n\n")
+
+    w("## Contact and windup\n\n" + _contact_text(study) + "\n\n**Obstacle**\n\n" + _contact_table(study["contact"]["obstacle"]))
+    w("\n**Push**\n\n" + _contact_table(study["contact"]["push"]) + "\n")
+    w("Recovery is the time after the disturbance ends until the error stays below 5 mm.\n\n")
+    w(f"![Obstacle](figures/{figures['contact_obstacle']})\n\n![Push](figures/{figures['contact_push']})\n\n")
+
+    w("## Identification\n\nThe identified conditions take their model from the simulated identification of the paper's Section IV: least squares on the base parameters, or the physically consistent log-Cholesky estimate.\n\n")
+    w(_identification(study["identification"]) + "\n")
+
+    w("## Settings\n\n")
+    w(
+        f"- Study: table seeds {_list(s['table_seeds'])}, sweep seeds {_list(s['sweep_seeds'])}, sweeps over `{s['sweep_base']}` at "
+        f"{s['sweep_period']:g} s, figure conditions {list(s['figure_conditions'])}, contact period {s['contact_period']:g} s, "
+        f"identification overrides {s['identification'] or 'none'}.\n"
+        "- Swept values: " + "; ".join(f"{a['name']} {list(a['values'])}" for a in s["sweeps"]) + ".\n"
+        "- Everything else is the library's default: the conditions above, the gains, the figure-8.\n"
+        "- Files: `data/study.json` (all settings and metrics), `data/table_i.csv` and `data/sensitivity.csv` (one row per run).\n"
+        "- Time of each stage: " + ", ".join(f"{k} {_duration(v)}" for k, v in timing.items() if k != "total") + f"; total {_duration(timing['total'])}.\n\n"
+        f"Regenerate with `{COMMAND}`{' --quick' if quick else ''} after `pip install .[plot]`.\n"
+    )
+    return "".join(out)

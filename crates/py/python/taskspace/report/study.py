@@ -1,0 +1,293 @@
+"""The experiments of the report: everything is run here and returned as plain, JSON-ready data (the report's
+``data/study.json``); nothing here draws or writes text.
+
+:class:`StudySettings` holds every choice the report makes beyond the library's defaults (seeds, the swept
+values, the contact scenarios); :data:`FULL` is the committed report's, :data:`QUICK` the test suite's.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import platform
+import time
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+import numpy as np
+
+from .. import _native
+from ..sim import LAWS, PAPER_PERIODS, _default_robot, condition, default_gains, figure8, simulate, table
+from ..sweeps import sweep
+
+__all__ = ["FULL", "QUICK", "PAPER_TABLE_I", "SweepAxis", "StudySettings", "run_study"]
+
+#: The paper's Table I: RMS task error (m) measured on the Sarcos Master Arm, per law (paper order) at the
+#: slow (8 s), medium (4 s) and fast (2 s) figure-8.
+PAPER_TABLE_I: dict = {
+    8.0: (0.0198, 0.0250, 0.0562, 0.0338, 0.0101, 0.0191, 0.0270, 0.0292),
+    4.0: (0.0176, 0.0229, 0.0560, 0.0303, 0.0111, 0.0190, 0.0269, 0.0289),
+    2.0: (0.0182, 0.0214, 0.0560, 0.0250, 0.0177, 0.0197, 0.0288, 0.0284),
+}
+
+#: The conditions of the report's Table I, in order.
+TABLE_CONDITIONS = ("ideal", "hydraulic", "identified-ls", "identified-consistent")
+
+
+@dataclass(frozen=True)
+class SweepAxis:
+    """One sensitivity sweep: ``values`` of one setting of the ``base`` condition, everything else fixed."""
+
+    #: Short name (``model_error``, ``valve_lag``, ``sensor_noise``, ``control_rate``, ``friction``).
+    name: str
+    #: Axis label of the plot, with its unit.
+    label: str
+    values: tuple
+
+    def condition(self, base: str, value: float) -> dict:
+        """The condition of one point of the sweep."""
+        c = condition(base)
+        if self.name == "model_error":
+            c["controller_model"] = {"kind": "exact"} if value == 0.0 else {"kind": "perturbed", "magnitude": value}
+        elif self.name == "valve_lag":
+            c["plant"]["valve_time_constant"] = value
+        elif self.name == "sensor_noise":
+            # A multiple of the base condition's noise on q and on q-dot together.
+            c["sensors"]["q_noise_std"] *= value
+            c["sensors"]["v_noise_std"] *= value
+        elif self.name == "control_rate":
+            c["control_rate_hz"] = value
+        elif self.name == "friction":
+            c["plant"]["friction_scale"] = value
+        else:
+            raise _native.TaskspaceError(f"report: unknown sweep {self.name!r}")
+        return c
+
+
+def _sweep_axes(model_error, valve_lag, sensor_noise, control_rate, friction) -> tuple:
+    return (
+        SweepAxis("model_error", "inertial model error (relative)", tuple(model_error)),
+        SweepAxis("valve_lag", "valve time constant (ms)", tuple(valve_lag)),
+        SweepAxis("sensor_noise", "sensor noise (x the hydraulic condition's)", tuple(sensor_noise)),
+        SweepAxis("control_rate", "control rate (Hz)", tuple(control_rate)),
+        SweepAxis("friction", "joint friction (x the URDF's, unknown to the controllers)", tuple(friction)),
+    )
+
+
+@dataclass(frozen=True)
+class StudySettings:
+    """Every choice of the report beyond the library's defaults. The defaults are the committed report's."""
+
+    #: Seeds of each Table I condition (model error, identification and sensor noise all follow the seed).
+    table_seeds: tuple = (1, 2, 3, 4, 5)
+    #: Seeds of every point of the sensitivity sweeps.
+    sweep_seeds: tuple = (1, 2, 3, 4, 5)
+    #: The condition the sweeps vary one setting of, and the figure-8 period they run at (s).
+    sweep_base: str = "hydraulic"
+    sweep_period: float = 2.0
+    #: The swept values. Valve lag in seconds; sensor noise and friction as multiples of the base condition's.
+    sweeps: tuple = field(
+        default_factory=lambda: _sweep_axes(
+            model_error=(0.0, 0.05, 0.1, 0.2, 0.3, 0.4),
+            valve_lag=(0.0, 0.0025, 0.005, 0.01, 0.02, 0.04),
+            sensor_noise=(0.0, 1.0, 3.0, 10.0, 30.0),
+            control_rate=(100.0, 200.0, 250.0, 500.0, 1000.0, 2000.0),
+            friction=(0.0, 0.5, 1.0, 2.0),
+        )
+    )
+    #: Conditions of the figure-8 plots (Figs. 2 and 3 are the slow and fast pattern), seed 1.
+    figure_conditions: tuple = ("hydraulic", "identified-consistent")
+    #: Seconds per cycle of the contact runs (the obstacle's schedule is laid out for 4).
+    contact_period: float = 4.0
+    #: The push scenario: a force on a link for a while, no obstacle (the ``contact`` condition otherwise).
+    push: dict = field(default_factory=lambda: {"link": "R_EB_link", "force": [0.0, 0.0, -60.0], "start": 5.5, "duration": 0.1})
+    #: Overrides of the identification of the identified conditions (none: the library's defaults).
+    identification: dict = field(default_factory=dict)
+    #: Worker threads of the sweeps (``None``: one per CPU).
+    workers: Optional[int] = None
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["sweeps"] = [dataclasses.asdict(s) for s in self.sweeps]
+        return d
+
+
+#: The committed report's settings.
+FULL = StudySettings()
+
+#: The test suite's reduced study: one seed, two or three points per sweep, a shorter identification. It runs
+#: every stage of the full one.
+QUICK = StudySettings(
+    table_seeds=(1,),
+    sweep_seeds=(1, 2),
+    sweeps=_sweep_axes(model_error=(0.0, 0.2), valve_lag=(0.0, 0.02), sensor_noise=(1.0, 30.0), control_rate=(250.0, 1000.0), friction=(0.0, 1.0)),
+    figure_conditions=("hydraulic",),
+    identification={"data": {"duration": 10.0}, "excitation": {"candidates": 4}},
+)
+
+
+def _metrics_record(m: Any) -> dict:
+    """The metrics the report keeps of a run (from a :class:`~taskspace.Metrics`, a table entry or a sweep record)."""
+    keys = ("rms_error", "max_error", "null_space_drift", "torque_rms", "diverged_at", "divergence")
+    d = m if isinstance(m, dict) else m.to_dict()
+    return {k: d.get(k) for k in keys}
+
+
+def _table_condition(name: str, seed: int, settings: StudySettings) -> dict:
+    """A Table I condition for one seed: identified conditions also identify with that seed."""
+    c = condition(name)
+    if c["controller_model"]["kind"] == "identified":
+        c = condition(c, controller_model={"identification": {**settings.identification, "seed": seed}})
+    return c
+
+
+def _tables(settings: StudySettings, robot, _runs: dict) -> dict:
+    """Table I under each condition and seed: ``{condition: {"seeds", "conditions", "cells"}}``, where
+    ``cells[law][str(period)]`` lists one metrics record per seed."""
+    out = {}
+    for name in TABLE_CONDITIONS:
+        cells = {law: {str(p): [] for p in PAPER_PERIODS} for law in LAWS}
+        conditions = []
+        for seed in settings.table_seeds:
+            cond = _table_condition(name, seed, settings)
+            conditions.append(cond)
+            result = table(cond, seed=seed, robot=robot)
+            for e in result.entries:
+                cells[e["law"]][str(e["period"])].append(_metrics_record(e))
+        out[name] = {"seeds": list(settings.table_seeds), "conditions": conditions, "cells": cells}
+    return out
+
+
+def _sweeps(settings: StudySettings, robot, _runs: dict) -> dict:
+    """Every sensitivity sweep: ``{name: {"label", "values", "records"}}``, one record per law, value and seed."""
+    points = []
+    for axis in settings.sweeps:
+        for value in axis.values:
+            cond = axis.condition(settings.sweep_base, value)
+            for law in LAWS:
+                for seed in settings.sweep_seeds:
+                    points.append((axis.name, value, {"law": law, "condition": cond, "period": settings.sweep_period, "seed": seed}))
+    records = sweep([p[2] for p in points], robot=robot, max_workers=settings.workers, dataframe=False)
+    out = {a.name: {"label": a.label, "values": list(a.values), "records": []} for a in settings.sweeps}
+    for (name, value, _params), r in zip(points, records):
+        out[name]["records"].append({"value": value, "law": r["law"], "seed": r["seed"], **_metrics_record(r)})
+    return out
+
+
+def _figure_runs(settings: StudySettings, robot, runs: dict) -> dict:
+    """The runs of the figure-8 plots at 8 s and 2 s per cycle, seed 1: their metrics
+    (``{condition: {str(period): {law: metrics}}}``); the results go into ``runs[("figure", condition, period)]``."""
+    out = {}
+    for name in settings.figure_conditions:
+        cond = _table_condition(name, 1, settings)
+        out[name] = {}
+        for period in (8.0, 2.0):
+            results = [simulate(law, robot=robot, condition=cond, period=period, seed=1) for law in LAWS]
+            runs[("figure", name, period)] = results
+            out[name][str(period)] = {r.law: {**_metrics_record(r.metrics), "posture_rms": _posture_rms(r), "skew": _skew(r)} for r in results}
+    return out
+
+
+def _skew(result) -> Optional[float]:
+    """How skewed the path is: the affine map A that best takes the desired path onto the actual one (both in
+    the trajectory's plane, about their means, over the measured cycles) has off-diagonal terms; their
+    ``|A_12| + |A_21|`` (0 for a path only shifted or scaled along the plane's axes). ``None`` if it diverged."""
+    if result.metrics.diverged or result.period is None:
+        return None
+    keep = result.t >= result.period - 1e-9
+    actual = result.x[keep] @ result.plane.T
+    desired = result.x_d[keep] @ result.plane.T
+    actual, desired = actual - actual.mean(axis=0), desired - desired.mean(axis=0)
+    a_transposed, *_ = np.linalg.lstsq(desired, actual, rcond=None)
+    return float(abs(a_transposed[1, 0]) + abs(a_transposed[0, 1]))
+
+
+def _posture_rms(result) -> Optional[float]:
+    """RMS of ``|q - q_rest|`` over the run (rad); ``None`` if it diverged."""
+    if result.metrics.diverged:
+        return None
+    return float(np.sqrt(np.mean(np.square(result.posture_error))))
+
+
+def _contact(settings: StudySettings, robot, runs: dict) -> dict:
+    """The obstacle (the ``contact`` condition) and the push scenario, every law, seed 1; the results go into
+    ``runs[("contact", scenario)]``."""
+    push = {**condition("contact", obstacle=None, push=settings.push), "name": "push"}
+    scenarios = {"obstacle": condition("contact"), "push": push}
+    out = {}
+    for name, cond in scenarios.items():
+        results = [simulate(law, robot=robot, condition=cond, period=settings.contact_period, seed=1) for law in LAWS]
+        runs[("contact", name)] = results
+        out[name] = {"condition": cond, "runs": {r.law: {**_metrics_record(r.metrics), "contact": r.metrics.contact} for r in results}}
+    return out
+
+
+#: Runs that test a mechanism the discussion names, seed 1: (law, condition, overrides of the condition,
+#: seconds per cycle, overrides of the gains, what the variant is).
+MECHANISMS = (
+    ("hsu", "identified-ls", {}, 8.0, {}, "Hsu's law as configured"),
+    ("hsu", "identified-ls", {}, 8.0, {"alpha": 0.0}, "without the posture gradient (α = 0)"),
+    ("hsu", "identified-ls", {}, 8.0, {"kn": [0.0] * 7}, "without the null-space damping (K_N = 0)"),
+    ("acc2", "ideal", {}, 2.0, {}, "law 5 as configured"),
+    ("acc2", "ideal", {}, 2.0, {"alpha": 0.0, "kqd": [0.0] * 7}, "without its null-space torque (α = 0, K_qd = 0)"),
+    ("khatib", "hydraulic", {}, 8.0, {}, "Khatib's law under `hydraulic`"),
+    ("khatib", "hydraulic", {"controller_model": {"kind": "exact"}}, 8.0, {}, "with the exact model"),
+    ("khatib", "hydraulic", {"plant": {"friction_scale": 0.0}}, 8.0, {}, "without friction"),
+)
+
+
+def _mechanisms(settings: StudySettings, robot, _runs: dict) -> list:
+    """The runs of :data:`MECHANISMS`: their settings and metrics (with the path's skew)."""
+    out = []
+    for law, name, overrides, period, gains, label in MECHANISMS:
+        # The controller's model is replaced whole (its fields depend on its kind); the rest is merged.
+        cond = condition(_table_condition(name, 1, settings), **{k: v for k, v in overrides.items() if k != "controller_model"})
+        cond["controller_model"] = overrides.get("controller_model", cond["controller_model"])
+        res = simulate(law, robot=robot, condition=cond, period=period, gains=gains, seed=1)
+        out.append(
+            {"law": law, "condition": name, "overrides": overrides, "period": period, "gains": gains, "label": label, "skew": _skew(res), **_metrics_record(res.metrics)}
+        )
+    return out
+
+
+def _identification(settings: StudySettings, robot, _runs: dict) -> dict:
+    """The identification of the identified conditions (seed 1) and how good each estimate is."""
+    ident = _table_condition("identified-consistent", 1, settings)["controller_model"]["identification"]
+    return json.loads(_native.identification_summary(robot, json.dumps(ident, allow_nan=False), 4.0))
+
+
+def run_study(settings: StudySettings = FULL, *, progress=None) -> tuple:
+    """Runs every experiment of the report on the bundled arm. Returns ``(study, runs)``: the results as plain
+    data (JSON-ready), and the :class:`~taskspace.SimResult` objects of the plotted runs keyed by
+    ``("figure", condition, period)`` and ``("contact", scenario)``. ``progress(stage)`` is called before each
+    stage."""
+    robot = _default_robot()
+    say = progress or (lambda _stage: None)
+    started = time.perf_counter()
+    stages = [
+        ("tables", "Table I under each condition and seed", _tables),
+        ("sweeps", "sensitivity sweeps", _sweeps),
+        ("figures", "figure-8 runs for the plots", _figure_runs),
+        ("contact", "obstacle and push", _contact),
+        ("identification", "identification", _identification),
+        ("mechanisms", "runs with single terms switched off", _mechanisms),
+    ]
+    study: dict = {"settings": settings.to_dict(), "timing": {}}
+    runs: dict = {}
+    for key, what, stage in stages:
+        say(what)
+        t0 = time.perf_counter()
+        study[key] = stage(settings, robot, runs)
+        study["timing"][key] = time.perf_counter() - t0
+    study["timing"]["total"] = time.perf_counter() - started
+    model = robot.model
+    study["setup"] = {
+        "robot": {"name": model.name, "dof": model.nv, "moving_mass": model.moving_mass, "task_frame": robot.task_frame, "rest": robot.rest.tolist()},
+        "gains": default_gains(),
+        "trajectory": figure8(2.0),
+        "periods": list(PAPER_PERIODS),
+        "conditions": {name: _table_condition(name, 1, settings) for name in TABLE_CONDITIONS},
+    }
+    study["machine"] = {"cpus": os.cpu_count(), "python": platform.python_version(), "taskspace": _native.__version__, "numpy": np.__version__}
+    return study, runs

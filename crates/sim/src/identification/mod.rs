@@ -227,6 +227,23 @@ mod tests {
     }
 
     #[test]
+    fn the_summary_evaluates_truth_nominal_least_squares_and_consistent() {
+        let robot = Robot::default_arm();
+        let config = quick();
+        let s = summarize(&robot, &config, 4.0).unwrap();
+        let names: Vec<&str> = s.evaluations.iter().map(|e| e.name.as_str()).collect();
+        assert_eq!(names, ["truth", "nominal", "least-squares", "consistent"]);
+        assert_eq!(s.inconsistent_bodies.len(), 4);
+        assert_eq!((s.inconsistent_bodies[0], s.inconsistent_bodies[3]), (0, 0));
+        assert_eq!(s.evaluations[0].base_parameter_error, 0.0);
+        assert_eq!(s.parameters, 12 * robot.model.nv());
+        assert!(s.training_samples > 0 && s.held_out_samples > 0);
+        assert_eq!(s.candidate_condition_numbers.len(), config.excitation.candidates);
+        // The truth explains the held-out torques better than the prior does.
+        assert!(s.evaluations[0].torque_rms < s.evaluations[1].torque_rms);
+    }
+
+    #[test]
     fn least_squares_recovers_the_base_parameters_from_clean_data() {
         // No noise and no friction: only filtering and differentiation errors remain (measured: 3.8 %).
         let truth = Robot::default_arm().model;

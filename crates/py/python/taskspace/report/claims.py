@@ -82,7 +82,7 @@ def _mm(x: Optional[float]) -> str:
 
 
 def _name(law: str) -> str:
-    return f"{NUMBER[law]}) {law}"
+    return f"law {NUMBER[law]} ({law})"
 
 
 def _exact_model(study: dict) -> Claim:
@@ -98,8 +98,8 @@ def _exact_model(study: dict) -> Claim:
     other_max = max(cell(table["cells"][l][str(p)])["median"] for l in others for p in PAPER_PERIODS) if others else None
     hydraulic_best = min(v for v in law_scores(study["tables"]["hydraulic"]).values())
     measured = (
-        f"With the exact model (condition `ideal`) the largest RMS error is {_mm(worst[8.0][1])} at the slow speed "
-        f"({_name(worst[8.0][0])}) and {_mm(worst[2.0][1])} at the fast speed ({_name(worst[2.0][0])}); "
+        f"With the exact model (condition `ideal`) the largest RMS error is {_mm(worst[8.0][1])} at the slow speed, "
+        f"by {_name(worst[8.0][0])}, and {_mm(worst[2.0][1])} at the fast speed, by {_name(worst[2.0][0])}; "
     )
     if above:
         cells_text = ", ".join(f"{_name(l)} at {p:g} s ({_mm(v)})" for l, p, v in above)
@@ -133,8 +133,8 @@ def _law5_best(study: dict) -> Claim:
         model_based = ranking(scores, LAWS[2:])
         ranks[name] = (overall.index("acc2") + 1, model_based.index("acc2") + 1)
         parts.append(
-            f"`{name}`: law 5 is {ranks[name][0]} of 8 ({_mm(scores['acc2'])}; best {_name(overall[0])} "
-            f"{_mm(scores[overall[0]])}) and {ranks[name][1]} of the 6 model-based laws 3-8"
+            f"`{name}`: law 5 scores {_mm(scores['acc2'])}, rank {ranks[name][0]} of 8 and {ranks[name][1]} of the 6 "
+            f"model-based laws 3-8; the best is {_name(overall[0])} with {_mm(scores[overall[0]])}"
         )
     if all(r[0] == 1 for r in ranks.values()):
         verdict = "reproduced"
@@ -160,7 +160,7 @@ def _hsu_hardest(study: dict) -> Claim:
         scores = law_scores(study["tables"][name])
         order = ranking(scores)
         ranks[name] = order.index("hsu") + 1
-        parts.append(f"`{name}`: Hsu's law is {ranks[name]} of 8 ({_mm(scores['hsu'])}; worst {_name(order[-1])} {_mm(scores[order[-1]])})")
+        parts.append(f"`{name}`: Hsu's law scores {_mm(scores['hsu'])}, rank {ranks[name]} of 8; the worst is {_name(order[-1])} with {_mm(scores[order[-1]])}")
     worst = [n for n, r in ranks.items() if r == 8]
     if len(worst) == len(ranks):
         verdict = "reproduced"

@@ -45,6 +45,13 @@ def _sweep_range(study: dict, sweep: str, value: float, laws) -> Optional[str]:
     return f"{_mm(min(medians), 1)} to {_mm(max(medians), 1)} mm" if medians else None
 
 
+def _gain_ratio(study: dict) -> str:
+    """The range of K_qd,i / M_ii over the joints (1/s)."""
+    kqd = study["setup"]["gains"]["kqd"]
+    ratios = [k / m for k, m in zip(kqd, study["setup"]["mass_matrix_diagonal_at_rest"])]
+    return f"{min(ratios):.0f} to {max(ratios):.0f}"
+
+
 def _friction_sentence(study: dict) -> str:
     exact = _sweep_range(study, "model_error", 0.0, LAWS[2:])
     frictionless = _sweep_range(study, "friction", 0.0, LAWS[2:])
@@ -107,9 +114,12 @@ def _why(key: str, study: dict) -> str:
             "The model-based laws 3-8 see the inertial error through M and h, scaled by the task gains (K_p = 100, "
             "K_d = 20 for every law): a torque error d leaves a task error of about J M⁻¹ d / K_p. Laws 4 and 5 use "
             "M in the task term M J†(ẍ_r - J̇q̇) only (law 4 also in its null-space term); laws 6-8 invert M in "
-            "M̄ = (J M⁻¹ Jᵀ)⁻¹ and J̄, so its error changes both the task force and the decoupling. Laws 1 and 2 see the model only "
-            "in the feed-forward of a joint servo whose gains (SL's K_qd and K_qp, in N m per rad/s and per rad) "
-            "are stiff against this 9 kg arm's inertia, so the same torque error costs them less."
+            "M̄ = (J M⁻¹ Jᵀ)⁻¹ and J̄, so its error changes both the task force and the decoupling. The velocity "
+            "laws close the loop differently. Law 2's stiffness against a torque error is about K_p K_qd, against "
+            "K_p M for laws 3-8, and with SL's joint gains K_qd / M_ii is " + _gain_ratio(study) + " 1/s on this arm "
+            "(M at the rest posture). " + _mechanism(study, "vel", "hydraulic") + " Law 1 also integrates: q_r "
+            "moves until K_qp (q_r - q) cancels a steady torque error, the same integration that winds it up "
+            "against the obstacle (Contact and windup)."
             + _friction_sentence(study)
             + " On the real arm "
             "the velocity laws were limited by how high the task gain could go before velocity noise and the "
@@ -346,6 +356,43 @@ def _duration(seconds: float) -> str:
     return f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60:.1f} min"
 
 
+def _best(study: dict, laws) -> dict:
+    """Per imperfect condition, the law of ``laws`` with the smallest score, and the score."""
+    out = {}
+    for name in TABLE_CONDITIONS[1:]:
+        scores = law_scores(study["tables"][name])
+        law = ranking(scores, laws)[0]
+        out[name] = (law, scores[law])
+    return out
+
+
+def _answer(study: dict) -> str:
+    """The paper's question answered from the numbers: the best law per imperfect condition, whether it
+    survives the obstacle, and the best model-based law."""
+    def sentence(best: dict) -> str:
+        laws = {law for law, _ in best.values()}
+        if len(laws) == 1:
+            law = laws.pop()
+            return f"law {NUMBER[law]} ({law}) under all three (" + ", ".join(f"{_mm(v, 2)}" for _l, v in best.values()) + " mm)"
+        return ", ".join(f"law {NUMBER[l]} ({l}) under `{n}` ({_mm(v, 2)} mm)" for n, (l, v) in best.items())
+
+    names = ", ".join(f"`{n}`" for n in TABLE_CONDITIONS[1:])
+    text = f"**The answer in this simulation.** Under {names}, the smallest error is that of {sentence(_best(study, LAWS))}. "
+    diverged = [l for l in LAWS if study["contact"]["obstacle"]["runs"][l]["diverged_at"] is not None]
+    if diverged:
+        survivors = [l for l in LAWS if l not in diverged]
+        text += (
+            "Against the obstacle " + ", ".join(f"law {NUMBER[l]} ({l})" for l in diverged) + " diverged; the best of the "
+            f"laws that survive it is {sentence(_best(study, survivors))}. "
+        )
+    text += (
+        f"Of the model-based laws 3-8, the best is {sentence(_best(study, LAWS[2:]))}. This holds for the imperfections "
+        "the simulator models and one set of gains for all laws; the [Discussion](#discussion) says why, and where "
+        "it departs from the paper's robot.\n\n"
+    )
+    return text
+
+
 def render(study: dict, claims: list, figures: dict, *, quick: bool) -> str:
     """The whole report as Markdown (figures linked relative to the report)."""
     s = study["settings"]
@@ -374,7 +421,8 @@ def render(study: dict, claims: list, figures: dict, *, quick: bool) -> str:
     w("## Summary\n\n| the paper's conclusion | here |\n|---|---|\n")
     for c in claims:
         w(f"| {c['title']} | **{c['verdict']}** |\n")
-    w("\nThe evidence for each verdict is in the [Discussion](#discussion).\n\n")
+    w("\n" + _answer(study))
+    w("The evidence for each verdict is in the [Discussion](#discussion).\n\n")
 
     w("## Setup\n\n")
     w(

@@ -18,6 +18,7 @@ from typing import Any, Optional
 import numpy as np
 
 from .. import _native
+from ..dynamics import crba
 from ..sim import LAWS, PAPER_PERIODS, _default_robot, condition, default_gains, figure8, simulate, table
 from ..sweeps import sweep
 
@@ -224,7 +225,8 @@ def _contact(settings: StudySettings, robot, runs: dict) -> dict:
 
 
 #: Runs that test a mechanism the discussion names, seed 1: (law, condition, overrides of the condition,
-#: seconds per cycle, overrides of the gains, what the variant is).
+#: seconds per cycle, overrides of the gains (or a function of the default gains giving them), what the
+#: variant is).
 MECHANISMS = (
     ("hsu", "identified-ls", {}, 8.0, {}, "Hsu's law as configured"),
     ("hsu", "identified-ls", {}, 8.0, {"alpha": 0.0}, "without the posture gradient (α = 0)"),
@@ -234,13 +236,21 @@ MECHANISMS = (
     ("khatib", "hydraulic", {}, 8.0, {}, "Khatib's law under `hydraulic`"),
     ("khatib", "hydraulic", {"controller_model": {"kind": "exact"}}, 8.0, {}, "with the exact model"),
     ("khatib", "hydraulic", {"plant": {"friction_scale": 0.0}}, 8.0, {}, "without friction"),
+    ("vel", "hydraulic", {}, 2.0, {}, "law 2 with the default joint gains"),
+    ("vel", "hydraulic", {}, 2.0, lambda g: _scaled_joint_gains(g, 0.3), "with K_qd and K_qp x 0.3"),
+    ("vel", "hydraulic", {}, 2.0, lambda g: _scaled_joint_gains(g, 0.1), "with K_qd and K_qp x 0.1"),
 )
+
+
+def _scaled_joint_gains(gains: dict, factor: float) -> dict:
+    return {"kqd": [factor * k for k in gains["kqd"]], "kqp": [factor * k for k in gains["kqp"]]}
 
 
 def _mechanisms(settings: StudySettings, robot, _runs: dict) -> list:
     """The runs of :data:`MECHANISMS`: their settings and metrics (with the path's skew)."""
     out = []
     for law, name, overrides, period, gains, label in MECHANISMS:
+        gains = gains(default_gains()) if callable(gains) else gains
         # The controller's model is replaced whole (its fields depend on its kind); the rest is merged.
         cond = condition(_table_condition(name, 1, settings), **{k: v for k, v in overrides.items() if k != "controller_model"})
         cond["controller_model"] = overrides.get("controller_model", cond["controller_model"])
@@ -287,6 +297,7 @@ def run_study(settings: StudySettings = FULL, *, progress=None) -> tuple:
         "gains": default_gains(),
         "trajectory": figure8(2.0),
         "periods": list(PAPER_PERIODS),
+        "mass_matrix_diagonal_at_rest": np.diag(crba(model, robot.rest)).tolist(),
         "conditions": {name: _table_condition(name, 1, settings) for name in TABLE_CONDITIONS},
     }
     study["machine"] = {"cpus": os.cpu_count(), "python": platform.python_version(), "taskspace": _native.__version__, "numpy": np.__version__}

@@ -376,7 +376,8 @@ def _answer(study: dict) -> str:
             return f"law {NUMBER[law]} ({law}) under all three (" + ", ".join(f"{_mm(v, 2)}" for _l, v in best.values()) + " mm)"
         return ", ".join(f"law {NUMBER[l]} ({l}) under `{n}` ({_mm(v, 2)} mm)" for n, (l, v) in best.items())
 
-    names = ", ".join(f"`{n}`" for n in TABLE_CONDITIONS[1:])
+    quoted = [f"`{n}`" for n in TABLE_CONDITIONS[1:]]
+    names = ", ".join(quoted[:-1]) + " and " + quoted[-1]
     text = f"**The answer in this simulation.** Under {names}, the smallest error is that of {sentence(_best(study, LAWS))}. "
     diverged = [l for l in LAWS if study["contact"]["obstacle"]["runs"][l]["diverged_at"] is not None]
     if diverged:

@@ -49,7 +49,7 @@ def _table_figure(study: dict, path: Path) -> str:
         ax.set_title(f"{period:g} s per cycle", fontsize="medium")
         ax.grid(True, axis="y", which="both", linewidth=0.3)
     axes[-1].set_xticks(range(len(LAWS)), [f"{NUMBER[l]}) {l}" for l in LAWS])
-    axes[0].legend(ncols=len(series), fontsize="small", loc="upper left")
+    fig.legend(*axes[0].get_legend_handles_labels(), ncols=len(series), fontsize="small", loc="outside lower center")
     seeds = len(study["settings"]["table_seeds"])
     fig.suptitle(f"Table I: the paper's measurement and the simulation (median over {seeds} seed(s), bars: min to max)")
     return _save(fig, path)

@@ -14,7 +14,7 @@ import pytest  # noqa: E402
 import taskspace as ts  # noqa: E402
 from taskspace.__main__ import main  # noqa: E402
 from taskspace.report import QUICK, build_report  # noqa: E402
-from taskspace.report.claims import check_claims, law_scores, ranking  # noqa: E402
+from taskspace.report.claims import check_claims, law_scores, paper_order, ranking  # noqa: E402
 
 PNG = b"\x89PNG\r\n\x1a\n"
 SECTIONS = ("## Summary", "## Setup", "## Table I", "## Figures 2 and 3", "## Discussion", "## Sensitivity", "## Null-space motion", "## Contact and windup", "## Identification", "## Settings")
@@ -75,6 +75,11 @@ def test_every_paper_conclusion_gets_a_verdict(report):
     for c in study["claims"]:
         assert c["verdict"].split(":")[0].split(",")[0] in ("reproduced", "partly reproduced", "not reproduced"), c["verdict"]
         assert f"**{c['verdict']}**" in text
+
+
+def test_the_paper_order_is_that_of_its_table():
+    # Table I of the paper, mean over the three speeds (mm): 5 13.0, 1 18.5, 6 19.3, 2 23.1, 7 27.6, 8 28.8, 4 29.7, 3 56.1.
+    assert paper_order() == "5, 1, 6, 2, 7, 8, 4, 3"
 
 
 def test_verdicts_follow_the_data(report):

@@ -16,7 +16,7 @@ import numpy as np
 from ..sim import LAWS, PAPER_PERIODS
 from .study import PAPER_TABLE_I
 
-__all__ = ["Claim", "cell", "check_claims", "law_scores", "paper_scores", "ranking", "spearman"]
+__all__ = ["Claim", "cell", "check_claims", "law_scores", "paper_order", "paper_scores", "ranking", "spearman"]
 
 #: The laws that premultiply the null-space term by M (the paper's 3, 4 and 8), and the pairs that differ only
 #: in that (4 vs 5, 8 vs 7).
@@ -55,6 +55,11 @@ def law_scores(table: dict, key: str = "rms_error") -> dict:
 def paper_scores() -> dict:
     """The paper's Table I as law scores (mean over the speeds, m)."""
     return {law: float(np.mean([PAPER_TABLE_I[p][i] for p in PAPER_PERIODS])) for i, law in enumerate(LAWS)}
+
+
+def paper_order() -> str:
+    """The paper's laws by number, best (smallest mean RMS over the speeds) first."""
+    return ", ".join(str(NUMBER[law]) for law in ranking(paper_scores()))
 
 
 def ranking(scores: dict, laws: Sequence[str] = LAWS) -> list:
@@ -297,7 +302,7 @@ def _ordering(study: dict) -> Claim:
     return Claim(
         key="ordering",
         title="The order of the laws in Table I",
-        paper="Best to worst: 5, 6, 1, 2, 7, 8, 4, 3; the velocity laws 1-2 measured 18-25 mm.",
+        paper=f"Best to worst (mean over the speeds): {paper_order()}; the velocity laws 1-2 measured 18-25 mm.",
         measured=f"Spearman rank correlation of the law scores with the paper's: {text}. The velocity laws score {vel_text}.",
         verdict=verdict,
         rho=rhos,

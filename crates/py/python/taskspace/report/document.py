@@ -7,7 +7,7 @@ import math
 from typing import Optional
 
 from ..sim import LAWS, PAPER_PERIODS
-from .claims import NUMBER, cell, law_scores, ranking
+from .claims import NUMBER, cell, law_scores, paper_order, ranking
 from .study import PAPER_TABLE_I, TABLE_CONDITIONS
 
 __all__ = ["COMMAND", "render"]
@@ -450,7 +450,7 @@ def render(study: dict, claims: list, figures: dict, *, quick: bool) -> str:
         w(f"\nSimulated, condition `{name}`: median over seeds [min–max]\n\n")
         w(_condition_table(study["tables"][name], digits))
         w("\n" + _ranking_line(name, study["tables"][name]) + "\n")
-    w(f"\nThe paper's ranking (same scoring), best first: 5, 6, 1, 2, 7, 8, 4, 3.\n\n![Table I]({'figures/' + figures['table']})\n\n")
+    w(f"\nThe paper's ranking (same scoring), best first: {paper_order()}.\n\n![Table I]({'figures/' + figures['table']})\n\n")
 
     w("## Figures 2 and 3\n\n")
     w("The paper's Figs. 2 and 3 show the end-point paths of the slow and the fast figure-8 on the real robot; here the same plots from the simulation (seed 1), grouped like the paper's panels.\n\n")

@@ -21,7 +21,7 @@ from typing import Callable, Optional, Union
 
 from .claims import check_claims
 from .document import COMMAND, render
-from .study import FULL, QUICK, StudySettings, run_study
+from .study import FULL, METRIC_KEYS, QUICK, StudySettings, run_study
 
 __all__ = ["COMMAND", "FULL", "QUICK", "StudySettings", "build_report"]
 
@@ -29,28 +29,30 @@ __all__ = ["COMMAND", "FULL", "QUICK", "StudySettings", "build_report"]
 REPORT_FILE = "README.md"
 
 
-def _table_csv(study: dict) -> str:
+def _csv(columns: tuple, rows) -> str:
+    """CSV text: ``columns`` then, per row, its values followed by its record's :data:`METRIC_KEYS` (empty for None)."""
     buf = io.StringIO()
     writer = csv.writer(buf)
-    keys = ("rms_error", "max_error", "null_space_drift", "torque_rms", "diverged_at", "divergence")
-    writer.writerow(("condition", "law", "period", "seed", *keys))
-    for name, table in study["tables"].items():
-        for law, cells in table["cells"].items():
-            for period, records in cells.items():
-                for seed, r in zip(table["seeds"], records):
-                    writer.writerow((name, law, period, seed, *("" if r[k] is None else r[k] for k in keys)))
+    writer.writerow((*columns, *METRIC_KEYS))
+    for values, record in rows:
+        writer.writerow((*values, *("" if record[k] is None else record[k] for k in METRIC_KEYS)))
     return buf.getvalue()
+
+
+def _table_csv(study: dict) -> str:
+    rows = (
+        ((name, law, period, seed), r)
+        for name, table in study["tables"].items()
+        for law, cells in table["cells"].items()
+        for period, records in cells.items()
+        for seed, r in zip(table["seeds"], records)
+    )
+    return _csv(("condition", "law", "period", "seed"), rows)
 
 
 def _sweep_csv(study: dict) -> str:
-    buf = io.StringIO()
-    writer = csv.writer(buf)
-    keys = ("rms_error", "max_error", "null_space_drift", "torque_rms", "diverged_at", "divergence")
-    writer.writerow(("sweep", "value", "law", "seed", *keys))
-    for name, sweep in study["sweeps"].items():
-        for r in sweep["records"]:
-            writer.writerow((name, r["value"], r["law"], r["seed"], *("" if r[k] is None else r[k] for k in keys)))
-    return buf.getvalue()
+    rows = (((name, r["value"], r["law"], r["seed"]), r) for name, sweep in study["sweeps"].items() for r in sweep["records"])
+    return _csv(("sweep", "value", "law", "seed"), rows)
 
 
 def build_report(

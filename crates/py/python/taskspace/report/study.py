@@ -128,11 +128,14 @@ QUICK = StudySettings(
 )
 
 
+#: The metrics the report keeps of every run.
+METRIC_KEYS = ("rms_error", "max_error", "null_space_drift", "torque_rms", "diverged_at", "divergence")
+
+
 def _metrics_record(m: Any) -> dict:
-    """The metrics the report keeps of a run (from a :class:`~taskspace.Metrics`, a table entry or a sweep record)."""
-    keys = ("rms_error", "max_error", "null_space_drift", "torque_rms", "diverged_at", "divergence")
+    """The :data:`METRIC_KEYS` of a run (from a :class:`~taskspace.Metrics`, a table entry or a sweep record)."""
     d = m if isinstance(m, dict) else m.to_dict()
-    return {k: d.get(k) for k in keys}
+    return {k: d.get(k) for k in METRIC_KEYS}
 
 
 def _table_condition(name: str, seed: int, settings: StudySettings) -> dict:

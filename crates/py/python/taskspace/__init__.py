@@ -19,8 +19,9 @@ arrays in and out::
     frame = ts.sweep(ts.grid(law=ts.LAWS, seed=range(4)), out="sweep.parquet")
 
 Modules: :mod:`taskspace.dynamics` (the algorithms, also at top level), :mod:`taskspace.sim` (experiments),
-:mod:`taskspace.sweeps`, :mod:`taskspace.mcap_log`, and :mod:`taskspace.analysis` (matplotlib plots; imported
-on first use). The command line: ``python -m taskspace table --condition hydraulic --plot table.png``.
+:mod:`taskspace.sweeps`, :mod:`taskspace.mcap_log`, :mod:`taskspace.analysis` (matplotlib plots; imported
+on first use), and :mod:`taskspace.report` (the paper's whole study, ``import taskspace.report``). The command
+line: ``python -m taskspace table --condition hydraulic --plot table.png``, ``python -m taskspace report``.
 
 Errors: ``ValueError`` for an argument of the wrong type, dtype or shape; :class:`TaskspaceError` (a
 ``ValueError``) for inputs the Rust crates reject (NaN, unknown frame or law, invalid configuration);

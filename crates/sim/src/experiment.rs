@@ -62,10 +62,22 @@ pub struct RunResult {
 /// metrics with its time; it is not an error. Errors are for configurations that cannot run at all.
 pub fn run_experiment(robot: &Robot, config: &ExperimentConfig, mcap: Option<PathBuf>) -> Result<RunResult, SimError> {
     config.condition.validate()?;
+    let model = controller_model(&robot.model, &config.condition.controller_model, config.seed)?;
+    run_with_controller_model(robot, config, model, mcap)
+}
+
+/// [`run_experiment`] with the controller's model already built by [`controller_model`] for `config` (its
+/// condition validated): [`crate::run_table`] builds it once for all its runs, which share condition and seed,
+/// instead of perturbing or identifying it again for every run.
+pub(crate) fn run_with_controller_model(
+    robot: &Robot,
+    config: &ExperimentConfig,
+    controller_model: Model,
+    mcap: Option<PathBuf>,
+) -> Result<RunResult, SimError> {
     let n = robot.model.nv();
     crate::error::check_input("rest posture", &robot.rest, n)?;
     let frame = robot.model.frame_id(&robot.task_frame)?;
-    let controller_model = controller_model(&robot.model, &config.condition.controller_model, config.seed)?;
     let task = Task::position(robot.task_frame.as_str());
     let mut controller = config.law.build(controller_model, task, config.gains.clone())?;
 
@@ -174,7 +186,7 @@ pub fn build_plant(robot: &Robot, condition: &Condition) -> Result<Box<dyn Plant
 }
 
 /// The controller's model under the condition.
-fn controller_model(truth: &Model, spec: &ControllerModel, seed: u64) -> Result<Model, SimError> {
+pub(crate) fn controller_model(truth: &Model, spec: &ControllerModel, seed: u64) -> Result<Model, SimError> {
     match spec {
         ControllerModel::Exact => Ok(truth.clone()),
         ControllerModel::Perturbed { magnitude } => perturb_model(truth, *magnitude, seed),

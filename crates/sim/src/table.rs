@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use crate::condition::Condition;
 use crate::error::SimError;
-use crate::experiment::{run_experiment, ExperimentConfig};
+use crate::experiment::{controller_model, run_with_controller_model, ExperimentConfig};
 use crate::metrics::Metrics;
 use crate::robot::Robot;
 use crate::trajectory::TrajectoryConfig;
@@ -66,10 +66,13 @@ pub fn run_table(
             })
         })
         .collect();
+    // Every run has the same condition and seed, so the same controller's model: build (perturb or identify) it once.
+    condition.validate()?;
+    let model = controller_model(&robot.model, &condition.controller_model, seed)?;
     let entries = cells
         .par_iter()
         .map(|(period, config)| {
-            let result = run_experiment(robot, config, None);
+            let result = run_with_controller_model(robot, config, model.clone(), None);
             on_done();
             result.map(|r| TableEntry { law: config.law, period: *period, metrics: r.metrics })
         })

@@ -124,6 +124,15 @@ fn the_table_does_not_depend_on_the_number_of_threads() {
     let (one, two) = (run(1), run(2));
     assert_eq!(one, two);
     assert_eq!(one.entries.len(), 3);
+    // The table builds the controller's model once; each cell is still the run of its own configuration.
+    let config = ExperimentConfig {
+        law: Law::Acc2,
+        trajectory: TrajectoryConfig::figure8(2.0),
+        condition: Condition::hydraulic(),
+        gains: Gains::default(),
+        seed: 9,
+    };
+    assert_eq!(one.entries[1].metrics, run_experiment(&robot, &config, None).unwrap().metrics);
     let md = one.to_markdown();
     assert!(md.contains("| fast (2 s) |") && md.contains("5) acc2"), "{md}");
     let csv = one.to_csv();

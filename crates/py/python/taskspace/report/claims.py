@@ -16,7 +16,7 @@ import numpy as np
 from ..sim import LAWS, PAPER_PERIODS
 from .study import PAPER_TABLE_I
 
-__all__ = ["Claim", "cell", "check_claims", "law_scores", "paper_order", "paper_scores", "ranking", "spearman"]
+__all__ = ["Claim", "cell", "check_claims", "law_scores", "paper_order", "paper_scores", "ranking", "spearman", "sweep_cell"]
 
 #: The laws that premultiply the null-space term by M (the paper's 3, 4 and 8), and the pairs that differ only
 #: in that (4 vs 5, 8 vs 7).
@@ -41,6 +41,11 @@ def cell(records: Sequence[dict], key: str = "rms_error") -> dict:
     if not values:
         return {"median": None, "min": None, "max": None, "diverged": diverged, "runs": len(records)}
     return {"median": float(np.median(values)), "min": float(min(values)), "max": float(max(values)), "diverged": diverged, "runs": len(records)}
+
+
+def sweep_cell(sweep: dict, law: str, value: float, key: str = "rms_error") -> dict:
+    """:func:`cell` of the runs of ``law`` at ``value`` of a sweep (over its seeds)."""
+    return cell([r for r in sweep["records"] if r["law"] == law and r["value"] == value], key)
 
 
 def law_scores(table: dict, key: str = "rms_error") -> dict:
@@ -248,8 +253,7 @@ def _model_sensitivity(study: dict) -> Optional[Claim]:
     lo, hi = sweep["values"][0], sweep["values"][-1]
     growth = {}
     for law in LAWS:
-        at = lambda v: cell([r for r in sweep["records"] if r["law"] == law and r["value"] == v])["median"]  # noqa: E731
-        a, b = at(lo), at(hi)
+        a, b = sweep_cell(sweep, law, lo)["median"], sweep_cell(sweep, law, hi)["median"]
         growth[law] = None if a is None or b is None else b - a
     groups = {g: math.inf if any(growth[l] is None for l in laws) else float(np.mean([growth[l] for l in laws])) for g, laws in GROUPS.items()}
     text = ", ".join(f"{g} {_mm(v)}" for g, v in groups.items())
@@ -275,8 +279,7 @@ def _noise_sensitivity(study: dict) -> Optional[Claim]:
     hi = max(sweep["values"])
     factor = {}
     for law in LAWS:
-        at = lambda v: cell([r for r in sweep["records"] if r["law"] == law and r["value"] == v])  # noqa: E731
-        a, b = at(1.0), at(hi)
+        a, b = sweep_cell(sweep, law, 1.0), sweep_cell(sweep, law, hi)
         factor[law] = None if a["median"] is None else (math.inf if b["median"] is None or b["diverged"] else b["median"] / a["median"])
     groups = {g: math.inf if any(factor[l] is None or math.isinf(factor[l]) for l in laws) else float(np.mean([factor[l] for l in laws])) for g, laws in GROUPS.items()}
     text = ", ".join(f"{g} x{v:.2f}" if math.isfinite(v) else f"{g}: a run diverged" for g, v in groups.items())

@@ -7,7 +7,7 @@ import math
 from typing import Optional
 
 from ..sim import LAWS, PAPER_PERIODS
-from .claims import NUMBER, cell, law_scores, paper_order, ranking
+from .claims import NUMBER, cell, law_scores, paper_order, ranking, sweep_cell
 from .study import PAPER_TABLE_I, TABLE_CONDITIONS
 
 __all__ = ["COMMAND", "render"]
@@ -39,8 +39,7 @@ def _sweep_range(study: dict, sweep: str, value: float, laws) -> Optional[str]:
     """The range of the medians of ``laws`` at one point of a sweep, or ``None`` if the sweep lacks it."""
     if sweep not in study["sweeps"] or value not in study["sweeps"][sweep]["values"]:
         return None
-    records = study["sweeps"][sweep]["records"]
-    medians = [cell([r for r in records if r["law"] == law and r["value"] == value])["median"] for law in laws]
+    medians = [sweep_cell(study["sweeps"][sweep], law, value)["median"] for law in laws]
     medians = [m for m in medians if m is not None]
     return f"{_mm(min(medians), 1)} to {_mm(max(medians), 1)} mm" if medians else None
 
@@ -243,7 +242,7 @@ def _sweep_table(sweep: dict, name: str) -> str:
     head = "| value | " + " | ".join(f"{NUMBER[l]}) {l}" for l in LAWS) + " |\n|---|" + "---|" * len(LAWS) + "\n"
     rows = ""
     for v in sweep["values"]:
-        cells = [cell([r for r in sweep["records"] if r["law"] == law and r["value"] == v]) for law in LAWS]
+        cells = [sweep_cell(sweep, law, v) for law in LAWS]
         rows += f"| {v * scale:g}{unit} | " + " | ".join(_cell_text(c) for c in cells) + " |\n"
     return head + rows
 
@@ -254,10 +253,9 @@ def _first_divergences(study: dict) -> list:
     for name, sweep in study["sweeps"].items():
         for law in LAWS:
             for v in sweep["values"]:
-                runs = [r for r in sweep["records"] if r["law"] == law and r["value"] == v]
-                bad = sum(r["diverged_at"] is not None for r in runs)
-                if bad:
-                    out.append((name, law, v, bad, len(runs)))
+                c = sweep_cell(sweep, law, v)
+                if c["diverged"]:
+                    out.append((name, law, v, c["diverged"], c["runs"]))
                     break
     return out
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..analysis import _figure_class, _GROUP_TITLES, error_figure, figure8_figure
 from ..sim import LAW_GROUPS, LAWS, PAPER_PERIODS
-from .claims import NUMBER, cell
+from .claims import NUMBER, cell, sweep_cell
 from .study import PAPER_TABLE_I, TABLE_CONDITIONS
 
 __all__ = ["draw_figures"]
@@ -68,7 +68,7 @@ def _sweep_figure(study: dict, path: Path) -> str:
         xs = np.array(sweep["values"], dtype=float) * scale
         top = max((r["rms_error"] for r in sweep["records"] if r["rms_error"] is not None), default=1.0) * 1e3 * 2.0
         for law in LAWS:
-            stats = [cell([r for r in sweep["records"] if r["law"] == law and r["value"] == v]) for v in sweep["values"]]
+            stats = [sweep_cell(sweep, law, v) for v in sweep["values"]]
             med = np.array([math.nan if s["median"] is None else 1e3 * s["median"] for s in stats])
             lo = np.array([math.nan if s["min"] is None else 1e3 * s["min"] for s in stats])
             hi = np.array([math.nan if s["max"] is None else 1e3 * s["max"] for s in stats])

@@ -46,12 +46,13 @@ class SweepAxis:
     label: str
     values: tuple
 
-    def condition(self, base: str, value: float) -> dict:
-        """The condition of one point of the sweep."""
-        c = condition(base)
+    def parameters(self, base: str, value: float) -> dict:
+        """The :func:`~taskspace.experiment_config` keywords of one point of the sweep: ``condition`` (and
+        ``model_error`` for the model-error sweep)."""
         if self.name == "model_error":
-            c["controller_model"] = {"kind": "exact"} if value == 0.0 else {"kind": "perturbed", "magnitude": value}
-        elif self.name == "valve_lag":
+            return {"condition": base, "model_error": value}
+        c = condition(base)
+        if self.name == "valve_lag":
             c["plant"]["valve_time_constant"] = value
         elif self.name == "sensor_noise":
             # A multiple of the base condition's noise on q and on q-dot together.
@@ -63,7 +64,7 @@ class SweepAxis:
             c["plant"]["friction_scale"] = value
         else:
             raise _native.TaskspaceError(f"report: unknown sweep {self.name!r}")
-        return c
+        return {"condition": c}
 
 
 def _sweep_axes(model_error, valve_lag, sensor_noise, control_rate, friction) -> tuple:
@@ -168,10 +169,10 @@ def _sweeps(settings: StudySettings, robot, _runs: dict) -> dict:
     points = []
     for axis in settings.sweeps:
         for value in axis.values:
-            cond = axis.condition(settings.sweep_base, value)
+            params = axis.parameters(settings.sweep_base, value)
             for law in LAWS:
                 for seed in settings.sweep_seeds:
-                    points.append((axis.name, value, {"law": law, "condition": cond, "period": settings.sweep_period, "seed": seed}))
+                    points.append((axis.name, value, {"law": law, **params, "period": settings.sweep_period, "seed": seed}))
     records = sweep([p[2] for p in points], robot=robot, max_workers=settings.workers, dataframe=False)
     out = {a.name: {"label": a.label, "values": list(a.values), "records": []} for a in settings.sweeps}
     for (name, value, _params), r in zip(points, records):
@@ -228,20 +229,20 @@ def _contact(settings: StudySettings, robot, runs: dict) -> dict:
 
 
 #: Runs that test a mechanism the discussion names, seed 1: (law, condition, overrides of the condition,
-#: seconds per cycle, overrides of the gains (or a function of the default gains giving them), what the
-#: variant is).
+#: seconds per cycle, further :func:`~taskspace.simulate` keywords (``gains`` may be a function of the default
+#: gains), what the variant is).
 MECHANISMS = (
     ("hsu", "identified-ls", {}, 8.0, {}, "Hsu's law as configured"),
-    ("hsu", "identified-ls", {}, 8.0, {"alpha": 0.0}, "without the posture gradient (α = 0)"),
-    ("hsu", "identified-ls", {}, 8.0, {"kn": [0.0] * 7}, "without the null-space damping (K_N = 0)"),
+    ("hsu", "identified-ls", {}, 8.0, {"gains": {"alpha": 0.0}}, "without the posture gradient (α = 0)"),
+    ("hsu", "identified-ls", {}, 8.0, {"gains": {"kn": [0.0] * 7}}, "without the null-space damping (K_N = 0)"),
     ("acc2", "ideal", {}, 2.0, {}, "law 5 as configured"),
-    ("acc2", "ideal", {}, 2.0, {"alpha": 0.0, "kqd": [0.0] * 7}, "without its null-space torque (α = 0, K_qd = 0)"),
+    ("acc2", "ideal", {}, 2.0, {"gains": {"alpha": 0.0, "kqd": [0.0] * 7}}, "without its null-space torque (α = 0, K_qd = 0)"),
     ("khatib", "hydraulic", {}, 8.0, {}, "Khatib's law under `hydraulic`"),
-    ("khatib", "hydraulic", {"controller_model": {"kind": "exact"}}, 8.0, {}, "with the exact model"),
+    ("khatib", "hydraulic", {}, 8.0, {"model_error": 0.0}, "with the exact model"),
     ("khatib", "hydraulic", {"plant": {"friction_scale": 0.0}}, 8.0, {}, "without friction"),
     ("vel", "hydraulic", {}, 2.0, {}, "law 2 with the default joint gains"),
-    ("vel", "hydraulic", {}, 2.0, lambda g: _scaled_joint_gains(g, 0.3), "with K_qd and K_qp x 0.3"),
-    ("vel", "hydraulic", {}, 2.0, lambda g: _scaled_joint_gains(g, 0.1), "with K_qd and K_qp x 0.1"),
+    ("vel", "hydraulic", {}, 2.0, {"gains": lambda g: _scaled_joint_gains(g, 0.3)}, "with K_qd and K_qp x 0.3"),
+    ("vel", "hydraulic", {}, 2.0, {"gains": lambda g: _scaled_joint_gains(g, 0.1)}, "with K_qd and K_qp x 0.1"),
 )
 
 
@@ -252,15 +253,12 @@ def _scaled_joint_gains(gains: dict, factor: float) -> dict:
 def _mechanisms(settings: StudySettings, robot, _runs: dict) -> list:
     """The runs of :data:`MECHANISMS`: their settings and metrics (with the path's skew)."""
     out = []
-    for law, name, overrides, period, gains, label in MECHANISMS:
-        gains = gains(default_gains()) if callable(gains) else gains
-        # The controller's model is replaced whole (its fields depend on its kind); the rest is merged.
-        cond = condition(_table_condition(name, 1, settings), **{k: v for k, v in overrides.items() if k != "controller_model"})
-        cond["controller_model"] = overrides.get("controller_model", cond["controller_model"])
-        res = simulate(law, robot=robot, condition=cond, period=period, gains=gains, seed=1)
-        out.append(
-            {"law": law, "condition": name, "overrides": overrides, "period": period, "gains": gains, "label": label, "skew": _skew(res), **_metrics_record(res.metrics)}
-        )
+    for law, name, overrides, period, options, label in MECHANISMS:
+        if callable(options.get("gains")):
+            options = {**options, "gains": options["gains"](default_gains())}
+        cond = condition(_table_condition(name, 1, settings), **overrides)
+        res = simulate(law, robot=robot, condition=cond, period=period, seed=1, **options)
+        out.append({"law": law, "condition": name, "overrides": overrides, "period": period, **options, "label": label, "skew": _skew(res), **_metrics_record(res.metrics)})
     return out
 
 

@@ -126,31 +126,34 @@ typedef struct TaskspaceTask {
 } TaskspaceTask;
 
 /**
- * The regularisation shared by all laws (see the Rust `Regularization` for the meaning and defaults).
+ * The regularisation shared by all laws (see the Rust `Regularization` for the meaning and defaults). Every
+ * value is relative to the arm: to `σ̄² = tr(J_p J_pᵀ)/3` (the position rows' mean squared singular value, m²),
+ * to `tr(M)/n` (kg m²), or to their ratio; each changes τ continuously as it switches on.
  */
 typedef struct TaskspaceRegularization {
   /**
-   * Singular value (m) of `J` below which damped least squares starts (0.05).
+   * Damped least squares starts where `1/tr((J Jᵀ)⁻¹)` falls below `(dls_sigma σ̄)²` (0.1).
    */
   double dls_sigma;
   /**
-   * The damping factor λ (m) of damped least squares at a singularity (0.05).
+   * The damping factor at a singularity, `λ = dls_lambda σ̄` (0.1).
    */
   double dls_lambda;
   /**
-   * The smallest pivot of `M` (kg m²) below which the ridge on `M` starts (1e-5).
+   * The floor on `M` raises the eigenvalues below `inertia_threshold · tr(M)/n` (1e-4).
    */
   double inertia_threshold;
   /**
-   * The ridge on `M` (kg m²) at a zero pivot (1e-4).
+   * The floor `inertia_ridge · tr(M)/n` that eigenvalues far below the threshold are raised to (5e-5; at most
+   * `inertia_threshold`).
    */
   double inertia_ridge;
   /**
-   * Smallest-eigenvalue estimate of `J M⁻¹ Jᵀ` (1/kg) below which its ridge starts (0.01).
+   * The ridge on `J M_λ⁻¹ Jᵀ` starts where its `1/tr(A⁻¹)` falls below this times `σ̄² n / tr(M)` (7e-3).
    */
   double task_inertia_threshold;
   /**
-   * The ridge on `J M⁻¹ Jᵀ` (1/kg) at a zero estimate (0.01).
+   * The ridge on `J M_λ⁻¹ Jᵀ` at a singularity, relative to the same scale (7e-3).
    */
   double task_inertia_ridge;
 } TaskspaceRegularization;
@@ -310,11 +313,11 @@ typedef struct TaskspaceStepReport {
    */
   double dls_damping;
   /**
-   * The ridge on `M` (laws 6-8).
+   * The largest eigenvalue raise of the spectral floor on `M` (kg m², laws 6-8; 0 for a well-conditioned `M`).
    */
   double inertia_ridge;
   /**
-   * The ridge on `J M⁻¹ Jᵀ` (laws 6-8).
+   * The ridge on `J M_λ⁻¹ Jᵀ` (laws 6-8).
    */
   double task_inertia_ridge;
   /**

@@ -72,9 +72,9 @@ pub struct TaskspaceStepInput {
 pub struct TaskspaceStepReport {
     /// `λ²` of the damped least-squares `J†` (laws 1-5).
     pub dls_damping: f64,
-    /// The ridge on `M` (laws 6-8).
+    /// The largest eigenvalue raise of the spectral floor on `M` (kg m², laws 6-8; 0 for a well-conditioned `M`).
     pub inertia_ridge: f64,
-    /// The ridge on `J M⁻¹ Jᵀ` (laws 6-8).
+    /// The ridge on `J M_λ⁻¹ Jᵀ` (laws 6-8).
     pub task_inertia_ridge: f64,
     /// The posture cost (9) at the measured `q`.
     pub posture_cost: f64,

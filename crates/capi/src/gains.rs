@@ -9,21 +9,24 @@ pub const TASKSPACE_PINV_RATE_ANALYTIC: i32 = 0;
 /// Law 3 differentiates `J†` by a backward difference, as the paper did.
 pub const TASKSPACE_PINV_RATE_NUMERICAL: i32 = 1;
 
-/// The regularisation shared by all laws (see the Rust `Regularization` for the meaning and defaults).
+/// The regularisation shared by all laws (see the Rust `Regularization` for the meaning and defaults). Every
+/// value is relative to the arm: to `σ̄² = tr(J_p J_pᵀ)/3` (the position rows' mean squared singular value, m²),
+/// to `tr(M)/n` (kg m²), or to their ratio; each changes τ continuously as it switches on.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TaskspaceRegularization {
-    /// Singular value (m) of `J` below which damped least squares starts (0.05).
+    /// Damped least squares starts where `1/tr((J Jᵀ)⁻¹)` falls below `(dls_sigma σ̄)²` (0.1).
     pub dls_sigma: f64,
-    /// The damping factor λ (m) of damped least squares at a singularity (0.05).
+    /// The damping factor at a singularity, `λ = dls_lambda σ̄` (0.1).
     pub dls_lambda: f64,
-    /// The smallest pivot of `M` (kg m²) below which the ridge on `M` starts (1e-5).
+    /// The floor on `M` raises the eigenvalues below `inertia_threshold · tr(M)/n` (1e-4).
     pub inertia_threshold: f64,
-    /// The ridge on `M` (kg m²) at a zero pivot (1e-4).
+    /// The floor `inertia_ridge · tr(M)/n` that eigenvalues far below the threshold are raised to (5e-5; at most
+    /// `inertia_threshold`).
     pub inertia_ridge: f64,
-    /// Smallest-eigenvalue estimate of `J M⁻¹ Jᵀ` (1/kg) below which its ridge starts (0.01).
+    /// The ridge on `J M_λ⁻¹ Jᵀ` starts where its `1/tr(A⁻¹)` falls below this times `σ̄² n / tr(M)` (7e-3).
     pub task_inertia_threshold: f64,
-    /// The ridge on `J M⁻¹ Jᵀ` (1/kg) at a zero estimate (0.01).
+    /// The ridge on `J M_λ⁻¹ Jᵀ` at a singularity, relative to the same scale (7e-3).
     pub task_inertia_ridge: f64,
 }
 

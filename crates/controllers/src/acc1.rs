@@ -7,7 +7,7 @@ use crate::error::ControlError;
 use crate::gains::Gains;
 use crate::law::Law;
 use crate::task::Task;
-use crate::workspace::{check_torque, Kinematics, Level, Workspace};
+use crate::workspace::{Kinematics, Level, Workspace};
 
 /// Law 4, `acc1`: simplified acceleration-based control, variation 1 (the inertia matrix premultiplies the null
 /// space term), paper Section III-B.2, eqs. (32)-(36):
@@ -53,7 +53,7 @@ impl TaskController for Acc1 {
         ws.damped_posture_term(input.qdot);
         ws.redundancy_resolution(Level::Acceleration);
         // (32) τ = M q̈_r + C + g
-        tau.copy_from_slice(rnea(&ws.model, &mut ws.data, input.q, input.qdot, ws.n1.as_slice())?.as_slice());
-        check_torque(tau)
+        ws.tau.copy_from_slice(rnea(&ws.model, &mut ws.data, input.q, input.qdot, ws.n1.as_slice())?.as_slice());
+        ws.finish(tau)
     }
 }

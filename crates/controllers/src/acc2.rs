@@ -7,7 +7,7 @@ use crate::error::ControlError;
 use crate::gains::Gains;
 use crate::law::Law;
 use crate::task::Task;
-use crate::workspace::{check_torque, Kinematics, Level, Workspace};
+use crate::workspace::{Kinematics, Level, Workspace};
 
 /// Law 5, `acc2`: simplified acceleration-based control, variation 2 (no inertia matrix on the null space term),
 /// paper Section III-B.3, eqs. (37)-(42). The law the paper found best on the real robot.
@@ -58,9 +58,9 @@ impl TaskController for Acc2 {
         ws.pinv.project(&ws.jac, ws.n3.as_slice(), ws.n2.as_mut_slice());
         // (38) τ = rnea(q, q̇, q̈_r) + N ξ₂
         let t = rnea(&ws.model, &mut ws.data, input.q, input.qdot, ws.n1.as_slice())?;
-        for i in 0..tau.len() {
-            tau[i] = t[i] + ws.n2[i];
+        for i in 0..ws.tau.len() {
+            ws.tau[i] = t[i] + ws.n2[i];
         }
-        check_torque(tau)
+        ws.finish(tau)
     }
 }

@@ -1,24 +1,28 @@
 //! A dense square-root-free Cholesky factorisation `A = L D Lᵀ` of a small symmetric matrix in preallocated
-//! storage, with the adaptive ridge of [`crate::Regularization`] (nalgebra's `cholesky()` consumes its input and
-//! allocates; the square roots of `L Lᵀ` would lengthen every dependency chain of these 3 x 3 to 7 x 7 matrices).
+//! storage, with the continuous damping schedule of [`crate::Regularization`] for the positive semidefinite
+//! Gram matrices `J Jᵀ` and `J M_λ⁻¹ Jᵀ` (nalgebra's `cholesky()` consumes its input and allocates; the square
+//! roots of `L Lᵀ` would lengthen every dependency chain of these 3 x 3 to 7 x 7 matrices).
 
 use nalgebra::DMatrix;
 
 use crate::error::ControlError;
 
-/// How [`SpdFactor::factor_regularized`] estimates the smallest eigenvalue `λ_min` of `A`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Estimate {
-    /// `s = 1 / tr(A⁻¹)`: `λ_min / k ≤ s ≤ λ_min`, smooth in `A` (costs k³/6 more operations). For the
-    /// damped least squares of `J Jᵀ` and `J M⁻¹ Jᵀ`, where the damping must start before the singularity.
-    InverseTrace,
-    /// `s = min_i d_i`, the smallest pivot of `A = L D Lᵀ`: `s ≥ λ_min` (free). For the inertia matrix, which
-    /// only needs a ridge when it is singular (massless links) or indefinite (an inconsistent model).
-    SmallestPivot,
+/// Which branch of [`SpdFactor::factor_damped`] chose the ridge of the last factorisation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Damping {
+    /// `A` itself (`s ≥ threshold`, or no ridge allowed): the exact inverse.
+    Exact,
+    /// `ridge = max_ridge · (1 - s / threshold)` for `0 < s < threshold`, `s = 1/tr(A⁻¹)` of the undamped `A`.
+    Scheduled {
+        /// `s = 1/tr(A⁻¹)`.
+        s: f64,
+    },
+    /// `A` is singular to working precision: `ridge = max_ridge`, the limit of the schedule as `s → 0`.
+    Saturated,
+    /// `A` is not positive semidefinite (or `max_ridge = 0` at a singularity): the Gershgorin shift that
+    /// guarantees a factor. Not continuous; only reached for matrices the laws never form from a finite model.
+    LastResort,
 }
-
-/// The largest number of ridge doublings before the guaranteed Gershgorin ridge is used.
-const MAX_DOUBLINGS: usize = 60;
 
 /// The factors `L` (unit lower triangular) and `D` (diagonal, positive) of `A + ridge I = L D Lᵀ`, and the ridge
 /// that made it well conditioned.
@@ -34,13 +38,24 @@ pub struct SpdFactor {
     inv_pivot: Vec<f64>,
     /// `L_ij d_j` of the row being factorised, then scratch.
     scratch: Vec<f64>,
+    /// `A⁻¹` of the undamped `A`, column-major, when the last factorisation was [`Damping::Scheduled`].
+    undamped_inverse: Vec<f64>,
     ridge: f64,
+    damping: Damping,
 }
 
 impl SpdFactor {
     /// Storage for `k x k` matrices.
     pub fn new(k: usize) -> Self {
-        SpdFactor { k, l: vec![0.0; k * k], inv_pivot: vec![0.0; k], scratch: vec![0.0; k], ridge: 0.0 }
+        SpdFactor {
+            k,
+            l: vec![0.0; k * k],
+            inv_pivot: vec![0.0; k],
+            scratch: vec![0.0; k],
+            undamped_inverse: vec![0.0; k * k],
+            ridge: 0.0,
+            damping: Damping::Exact,
+        }
     }
 
     /// `k`.
@@ -53,39 +68,61 @@ impl SpdFactor {
         self.ridge
     }
 
-    /// Factorises `A + ridge I`, choosing the ridge adaptively (see [`crate::Regularization`]) from an
-    /// estimate `s` of the smallest eigenvalue of `A`:
-    /// 0 if `A` is positive definite with `s ≥ threshold`; `max_ridge (1 - s/threshold)` if it is positive
-    /// definite with a smaller `s`; otherwise the first of `floor · 2^i`, `floor = max(max_ridge, k threshold)`
-    /// (capped by a Gershgorin shift that guarantees it) for which `A + ridge I` is positive definite with
-    /// `s ≥ threshold`. Returns the ridge.
-    pub fn factor_regularized(
+    /// How the ridge of the last factorisation was chosen.
+    pub fn damping(&self) -> Damping {
+        self.damping
+    }
+
+    /// `A⁻¹` of the undamped `A` (column-major, `k x k`) after a [`Damping::Scheduled`] factorisation.
+    pub(crate) fn undamped_inverse(&self) -> &[f64] {
+        &self.undamped_inverse
+    }
+
+    /// Factorises `A + ridge I` for a positive semidefinite `A` with the continuous damping schedule of
+    /// [`crate::Regularization`]. `threshold` and `max_ridge` are relative to `scale`, a size of `A` continuous
+    /// in `A` (the callers pass the mean diagonal of its position block), so that the schedule follows the
+    /// robot: with `s = 1/tr(A⁻¹)` (`λ_min / k ≤ s ≤ λ_min`, smooth in `A`) and `t = threshold · scale`, the
+    /// ridge is 0 for `s ≥ t`, `max_ridge · scale · (1 - s/t)` below, and `max_ridge · scale` where `A` is
+    /// singular (the limit `s → 0`): continuous in `A`. Returns the ridge.
+    pub fn factor_damped(
         &mut self,
         a: &DMatrix<f64>,
-        estimate: Estimate,
+        scale: f64,
         threshold: f64,
         max_ridge: f64,
         what: &'static str,
     ) -> Result<f64, ControlError> {
+        let (t, r) = (threshold * scale, max_ridge * scale);
         self.ridge = 0.0;
+        self.damping = Damping::Exact;
         if self.try_factor(a, 0.0) {
-            if threshold == 0.0 {
+            if !(t > 0.0 && r > 0.0) {
                 return Ok(0.0);
             }
-            let s = self.smallest_eigenvalue_estimate(estimate);
-            let ridge = max_ridge * (1.0 - s / threshold);
-            if s >= threshold || ridge == 0.0 {
-                // well conditioned, or no ridge allowed: the factor of A itself is in place
+            let s = 1.0 / self.inverse_trace();
+            if s >= t {
                 return Ok(0.0);
             }
+            self.store_inverse();
+            let ridge = r * (1.0 - s / t);
             if self.try_factor(a, ridge) {
                 self.ridge = ridge;
+                self.damping = Damping::Scheduled { s };
                 return Ok(ridge);
             }
+        } else if r > 0.0 && self.try_factor(a, r) {
+            self.ridge = r;
+            self.damping = Damping::Saturated;
+            return Ok(r);
         }
-        // Not positive definite. A + δI is when δ exceeds the Gershgorin excess max_i (Σ_{j≠i} |a_ij| - a_ii);
-        // a further k·threshold makes λ_min ≥ k·threshold, hence s ≥ threshold for either estimate.
-        let k = self.dim();
+        self.factor_last_resort(a, r.max(t), what)
+    }
+
+    /// Factorises `A + δ I` with `δ` beyond the Gershgorin excess `max_i (Σ_{j≠i} |a_ij| - a_ii)`, which makes
+    /// any finite symmetric `A` positive definite, plus `margin` (at least `1e-12 max(max_i |a_ii|, 1)`).
+    /// An error only if `A` is not finite.
+    pub(crate) fn factor_last_resort(&mut self, a: &DMatrix<f64>, margin: f64, what: &'static str) -> Result<f64, ControlError> {
+        let k = self.k;
         let mut excess = f64::NEG_INFINITY;
         let mut scale = 0.0_f64;
         for i in 0..k {
@@ -93,35 +130,39 @@ impl SpdFactor {
             excess = excess.max(off - a[(i, i)]);
             scale = scale.max(a[(i, i)].abs());
         }
-        let floor = max_ridge.max(k as f64 * threshold).max(1e-12 * scale.max(1.0));
-        let cap = excess.max(0.0) + floor + k as f64 * threshold;
-        if !cap.is_finite() {
-            return Err(ControlError::Factorization { what });
-        }
-        let mut ridge = floor.min(cap);
-        for _ in 0..=MAX_DOUBLINGS {
-            if self.try_factor(a, ridge) && self.smallest_eigenvalue_estimate(estimate) >= threshold {
-                self.ridge = ridge;
-                return Ok(ridge);
-            }
-            if ridge >= cap {
+        let mut ridge = excess.max(0.0) + margin.max(1e-12 * scale.max(1.0));
+        // round-off can leave a pivot of a barely dominant matrix at zero: a few doublings cover it
+        for _ in 0..4 {
+            if !ridge.is_finite() {
                 break;
             }
-            ridge = (2.0 * ridge).min(cap);
-        }
-        if self.try_factor(a, cap) {
-            self.ridge = cap;
-            return Ok(cap);
+            if self.try_factor(a, ridge) {
+                self.ridge = ridge;
+                self.damping = Damping::LastResort;
+                return Ok(ridge);
+            }
+            ridge *= 2.0;
         }
         Err(ControlError::Factorization { what })
     }
 
-    /// The estimate `s` of the smallest eigenvalue, from the factor in place.
-    fn smallest_eigenvalue_estimate(&mut self, estimate: Estimate) -> f64 {
-        match estimate {
-            Estimate::InverseTrace => 1.0 / self.inverse_trace(),
-            Estimate::SmallestPivot => 1.0 / self.inv_pivot.iter().fold(0.0_f64, |a, &b| a.max(b)),
+    /// Factorises `A` itself (ridge 0); `false` if it is not positive definite to working precision.
+    pub(crate) fn factor_exact(&mut self, a: &DMatrix<f64>) -> bool {
+        self.ridge = 0.0;
+        self.damping = Damping::Exact;
+        self.try_factor(a, 0.0)
+    }
+
+    /// `A⁻¹` column by column from the factor in place, into `undamped_inverse`.
+    fn store_inverse(&mut self) {
+        let k = self.k;
+        let mut inverse = std::mem::take(&mut self.undamped_inverse);
+        for (c, col) in inverse.chunks_exact_mut(k).enumerate() {
+            col.fill(0.0);
+            col[c] = 1.0;
+            self.solve_in_place(col);
         }
+        self.undamped_inverse = inverse;
     }
 
     /// Factorises `A + shift I = L D Lᵀ` in place, row by row: with `u_j = L_ij d_j`,
@@ -150,7 +191,7 @@ impl SpdFactor {
     }
 
     /// `tr(A⁻¹) = Σ_i (1/d_i) Σ_c (L⁻¹)²_ic`, column by column of `L⁻¹` (`L y = e_c`, rows `c..`).
-    fn inverse_trace(&mut self) -> f64 {
+    pub(crate) fn inverse_trace(&mut self) -> f64 {
         let k = self.k;
         let y = &mut self.scratch;
         let mut t = 0.0;

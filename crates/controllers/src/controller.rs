@@ -62,7 +62,8 @@ impl<'a> StepInput<'a> {
 pub struct StepReport {
     /// `λ²` of the damped least-squares `J†` (laws 1-5; 0 away from singularities and for laws 6-8).
     pub dls_damping: f64,
-    /// The ridge `λ_M` on `M` (laws 6-8; 0 for a well-conditioned `M` and for laws 1-5).
+    /// `λ_M`, the largest eigenvalue raise of the spectral floor on `M` (kg m²; laws 6-8; 0 for a
+    /// well-conditioned `M` and for laws 1-5).
     pub inertia_ridge: f64,
     /// The ridge `λ_x` on `J M_λ⁻¹ Jᵀ` (laws 6-8).
     pub task_inertia_ridge: f64,
@@ -118,6 +119,13 @@ pub trait TaskController {
     /// than any it had before.
     fn set_task(&mut self, task: &Task) -> Result<(), ControlError>;
     /// Computes the joint torques `tau` (n) for one sampling instant.
+    ///
+    /// `tau` is written only when the step succeeds: after an error it holds what the caller left there (for
+    /// example the last successful torque). An error means this step has no torque the law stands behind (bad
+    /// input, or a model whose dynamics overflow); the caller should then apply a safe torque of its own, such
+    /// as gravity compensation with joint damping, or hold the previous torque for at most a few periods, and
+    /// [`reset`](TaskController::reset) the controller before stepping it again, since a stateful law (1, 2,
+    /// and 3 with the numerical `J̇†`) may have advanced its memory in the failed step.
     fn step(&mut self, input: &StepInput<'_>, tau: &mut [f64]) -> Result<(), ControlError>;
     /// The task error `e = x_d - x` (m entries; orientation rows: [`crate::orientation_error`]) of the last
     /// step, as this controller saw it (from feedback or from the kinematics of `q`).

@@ -8,7 +8,7 @@ use crate::gains::Gains;
 use crate::law::Law;
 use crate::linalg::mul_tr_add;
 use crate::task::Task;
-use crate::workspace::{check_torque, Kinematics, Workspace};
+use crate::workspace::{Kinematics, Workspace};
 
 /// Law 7, `dyn1`: dynamical decoupling control, variation 1 (no inertia matrix on the null space term, `C` and
 /// `g` compensated in joint space), paper Section III-C.2, eqs. (55)-(59):
@@ -54,8 +54,8 @@ impl TaskController for Dyn1 {
         // (55) τ = C + g + τ_null + Jᵀ F, with τ_null (57) in n3
         ws.damped_posture_term(input.qdot);
         let bias = nle(&ws.model, &mut ws.data, input.q, input.qdot)?;
-        for i in 0..tau.len() {
-            tau[i] = bias[i] + ws.n3[i];
+        for i in 0..ws.tau.len() {
+            ws.tau[i] = bias[i] + ws.n3[i];
         }
         // (56) with the projector: F = M̄ [ẍ_r - J̇ q̇ - J M⁻¹ τ_null]
         ws.jbar.task_acceleration(ws.n3.as_slice(), ws.m1.as_mut_slice());
@@ -63,7 +63,7 @@ impl TaskController for Dyn1 {
             ws.m1[i] = ws.task_ref[i] - ws.jdot_v[i] - ws.m1[i];
         }
         ws.jbar.task_force_in_place(ws.m1.as_mut_slice());
-        mul_tr_add(&ws.jac, ws.m1.as_slice(), tau);
-        check_torque(tau)
+        mul_tr_add(&ws.jac, ws.m1.as_slice(), ws.tau.as_mut_slice());
+        ws.finish(tau)
     }
 }

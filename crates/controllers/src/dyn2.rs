@@ -8,7 +8,7 @@ use crate::gains::Gains;
 use crate::law::Law;
 use crate::linalg::{mul, mul_tr_add};
 use crate::task::Task;
-use crate::workspace::{check_torque, Kinematics, Workspace};
+use crate::workspace::{Kinematics, Workspace};
 
 /// Law 8, `dyn2`: dynamical decoupling control, variation 2 (the inertia matrix premultiplies the null space
 /// term, `C` and `g` compensated in joint space), paper Section III-C.3, eqs. (60)-(65):
@@ -53,14 +53,14 @@ impl TaskController for Dyn2 {
         ws.factor_inertia(input.q)?;
         // (63) q̈₀ into n3; (61) τ = M q̈₀ + C + g + Jᵀ F
         ws.damped_posture_term(input.qdot);
-        tau.copy_from_slice(rnea(&ws.model, &mut ws.data, input.q, input.qdot, ws.n3.as_slice())?.as_slice());
+        ws.tau.copy_from_slice(rnea(&ws.model, &mut ws.data, input.q, input.qdot, ws.n3.as_slice())?.as_slice());
         // (62) with the projector: F = M̄ [ẍ_r - J̇ q̇ - J q̈₀]
         mul(&ws.jac, ws.n3.as_slice(), ws.m1.as_mut_slice());
         for i in 0..ws.m1.len() {
             ws.m1[i] = ws.task_ref[i] - ws.jdot_v[i] - ws.m1[i];
         }
         ws.jbar.task_force_in_place(ws.m1.as_mut_slice());
-        mul_tr_add(&ws.jac, ws.m1.as_slice(), tau);
-        check_torque(tau)
+        mul_tr_add(&ws.jac, ws.m1.as_slice(), ws.tau.as_mut_slice());
+        ws.finish(tau)
     }
 }

@@ -194,7 +194,7 @@ fn non_negative(name: &'static str, value: f64) -> Result<(), ControlError> {
 pub enum PinvRate {
     /// The exact derivative from `J` and `J̇`: for `J† = Jᵀ A⁻¹`, `A = J Jᵀ + λ² I`,
     /// `J̇† = J̇ᵀ A⁻¹ - J† (J̇ Jᵀ + J J̇ᵀ) A⁻¹`, which for `λ = 0` is `-J† J̇ J† + (I - J†J) J̇ᵀ (J Jᵀ)⁻¹`
-    /// (controllers.md). The damping `λ` is treated as constant.
+    /// (controllers.md), plus `-J† d(λ²)/dt A⁻¹` where the damping is active (its schedule depends on `q`).
     #[default]
     Analytic,
     /// The backward difference `(J†(t) - J†(t - Δt)) / Δt`, as the paper did (and blamed for tracking noise).
@@ -202,66 +202,77 @@ pub enum PinvRate {
     Numerical,
 }
 
-/// The regularisation that keeps every law finite near singularities and with an inconsistent model.
+/// The regularisation that keeps every law finite near singularities and with an inconsistent model, and
+/// changes τ continuously as it switches on.
 ///
-/// Each of the three symmetric matrices the laws invert is factorised by [`crate::SpdFactor`] with an
-/// *adaptive* ridge, so that a well-conditioned problem is solved exactly (and the exact-model identities of
-/// controllers.md hold to round-off) while an ill-conditioned one is damped. With `s` an estimate of the
-/// smallest eigenvalue of the matrix `A` ([`crate::Estimate`]):
+/// Every threshold is relative to the arm, so the same defaults serve any arm (a Panda and the default arm
+/// differ 4x in inertia and 1.2x in reach): `J Jᵀ` is measured against `σ̄² = tr(J_p J_pᵀ)/3` (m²), the mean
+/// squared singular value of the position rows `J_p`; `M` against its mean eigenvalue `tr(M)/n` (kg m²); and
+/// `J M_λ⁻¹ Jᵀ` against their ratio `σ̄² / (tr(M)/n)` (1/kg), not against its own trace, which a floored `M`
+/// inflates. Each is smooth in `q`.
+/// Where nothing is active the laws use the exact `J†` and `J̄`, and the exact-model identities of
+/// controllers.md hold to round-off.
 ///
-/// * if `A` is positive definite with `s ≥ threshold`, the ridge is 0;
-/// * if `s < threshold`, the ridge is `max_ridge · (1 - s / threshold)`: continuous in `q`, the classic damped
-///   least-squares schedule (Maciejewski & Klein 1988, Chiaverini 1997) written with `s ≈ σ²_min`;
-/// * if `A` is not positive definite, the ridge starts at `max(max_ridge, k · threshold)` and doubles until
-///   `A + ridge I` is, with `s ≥ threshold` (bounded by a Gershgorin shift that guarantees it).
+/// * `J Jᵀ` and `J M_λ⁻¹ Jᵀ` ([`crate::SpdFactor::factor_damped`]): with `s = 1/tr(A⁻¹)` (between `λ_min / k`
+///   and `λ_min`) and `t = threshold · scale`, the ridge is 0 for `s ≥ t`, `max_ridge · scale · (1 - s / t)`
+///   below and `max_ridge · scale` at a singularity: the classic damped least-squares schedule (Maciejewski &
+///   Klein 1988, Chiaverini 1997) written with `s ≈ σ²_min`, continuous in `q` including at the singularity.
+///   Hsu's analytic `J̇†` includes the rate of this `λ²`.
+/// * `M` ([`crate::SpectralFloor`]): the eigenvalues below `t = inertia_threshold · tr(M)/n` are raised
+///   smoothly onto the floor `φ = inertia_ridge · tr(M)/n` ([`crate::floored_eigenvalue`]; `f(λ) → φ` as
+///   `λ → -∞`), the others kept with their eigenvectors. When `M` is positive definite with `1/tr(M⁻¹) ≥ t`
+///   (always on the bundled arms with their true models) no eigen-decomposition is needed. The least-squares
+///   identified model, which is what the floor is for, has an indefinite `M` along much of a trajectory: there
+///   the floor changes only its bad directions, and continuously.
+/// * A matrix that is not positive semidefinite (the Gram matrices can only be so when not finite) or an `M`
+///   whose trace is not positive (a model without mass) gets the Gershgorin shift that guarantees a factor.
 ///
-/// | matrix | used by | `s` | threshold (default) | max ridge (default) |
-/// |---|---|---|---|---|
-/// | `J Jᵀ` (damped least squares `J† = Jᵀ(JJᵀ + λ²I)⁻¹`) | laws 1-5 | `1/tr(A⁻¹)` | `dls_sigma²`, σ = 0.05 m | `dls_lambda²`, λ = 0.05 m |
-/// | `M` (`M_λ = M + λ_M I`) | laws 6-8 | smallest pivot of `L D Lᵀ` | `inertia_threshold` = 1e-5 kg m² | `inertia_ridge` = 1e-4 kg m² |
-/// | `J M_λ⁻¹ Jᵀ` (task inertia `(J M_λ⁻¹ Jᵀ + λ_x I)⁻¹`) | laws 6-8 | `1/tr(A⁻¹)` | `task_inertia_threshold` = 0.01 1/kg | `task_inertia_ridge` = 0.01 1/kg |
+/// | matrix | used by | scale | threshold (default) | ridge or floor (default) | on the default arm at rest |
+/// |---|---|---|---|---|---|
+/// | `J Jᵀ` (`J† = Jᵀ(JJᵀ + λ²I)⁻¹`) | laws 1-5 | `σ̄²` = 0.26 m² | `dls_sigma²`, `dls_sigma` = 0.1 (starts at `σ_min ≈ 0.1 σ̄` = 5 cm) | `dls_lambda²`, `dls_lambda` = 0.1 (λ = 5 cm) | `s/σ̄²` = 0.12 |
+/// | `M` (`M_λ`) | laws 6-8 | `tr(M)/n` = 0.18 kg m² | `inertia_threshold` = 1e-4 (1.8e-5 kg m²) | `inertia_ridge` = 5e-5 (floor 9e-6 kg m²) | `λ_min` = 1.3e-2, `1/tr(M⁻¹)` = 4.9e-3 of the scale |
+/// | `J M_λ⁻¹ Jᵀ` (`M̄ = (J M_λ⁻¹ Jᵀ + λ_x I)⁻¹`) | laws 6-8 | `σ̄² n / tr(M)` = 1.42 1/kg | `task_inertia_threshold` = 7e-3 (0.0099 1/kg) | `task_inertia_ridge` = 7e-3 | `s` = 0.13 of the scale |
 ///
-/// `1/tr(A⁻¹)` lies between `λ_min / k` and `λ_min`, so the damping of `J†` and `M̄` starts a little before the
-/// singularity; the pivot of `M` never underestimates `λ_min`, so `M` is only ridged when it is (nearly)
-/// singular, as with massless links, or indefinite, as with the paper's identified model: the exact `J̄` is
-/// well behaved for an ill-conditioned but positive definite `M`. On the default arm the smallest singular value
-/// of the hand Jacobian is about 0.19 m at rest, the smallest pivot of `M` about 2e-3 kg m² and
-/// `1/tr((J M⁻¹ Jᵀ)⁻¹)` about 0.19 1/kg, so none is active on the figure-8; the damping starts as the arm
-/// approaches full extension (σ_min below ~5 cm). For a pose task the rows of `J` mix metres and radians and the
-/// same thresholds apply to the mixed matrix.
+/// The defaults reproduce on the default arm the absolute thresholds this struct had before they became
+/// relative (σ = λ = 5 cm, 1e-5 kg m², 0.01 1/kg), so none is active on its figure-8; at rest the Panda's and
+/// the iiwa's matrices are as far from their thresholds (`s/σ̄²` = 0.18, 0.12; `1/tr(M⁻¹)` = 5.1e-3, 1.1e-3 of
+/// `tr(M)/n`; `J M⁻¹ Jᵀ` 0.30, 0.21). For a pose task the angular rows of `J` mix radians with the metres of
+/// the scale; the position block keeps the thresholds those of the task point.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Regularization {
-    /// Singular value (m) of `J` below which damped least squares starts.
+    /// Damped least squares starts where `1/tr((J Jᵀ)⁻¹)` (about `σ_min²`) falls below `(dls_sigma σ̄)²`
+    /// (relative, see above).
     pub dls_sigma: f64,
-    /// The damping factor λ (m) of damped least squares at a singularity.
+    /// The damping factor at a singularity, `λ = dls_lambda σ̄` (relative).
     pub dls_lambda: f64,
-    /// The smallest pivot of `M = L D Lᵀ` (kg m²) below which the ridge on `M` starts.
+    /// The floor on `M` raises the eigenvalues below `inertia_threshold · tr(M)/n` (relative).
     pub inertia_threshold: f64,
-    /// The ridge `λ_M` (kg m²) on `M` when its estimate is 0 (and the first ridge tried when `M` is not
-    /// positive definite).
+    /// The floor `inertia_ridge · tr(M)/n` that eigenvalues far below the threshold (negative ones) are raised to
+    /// (relative; at most `inertia_threshold`).
     pub inertia_ridge: f64,
-    /// Smallest-eigenvalue estimate of `J M_λ⁻¹ Jᵀ` (1/kg) below which the ridge `λ_x` starts.
+    /// The ridge `λ_x` on `J M_λ⁻¹ Jᵀ` starts where its `1/tr(A⁻¹)` falls below `task_inertia_threshold` times
+    /// `σ̄² n / tr(M)` (relative).
     pub task_inertia_threshold: f64,
-    /// The ridge `λ_x` (1/kg) on `J M_λ⁻¹ Jᵀ` when its estimate is 0.
+    /// `λ_x` at a singularity, relative to the same scale.
     pub task_inertia_ridge: f64,
 }
 
 impl Default for Regularization {
     fn default() -> Self {
         Regularization {
-            dls_sigma: 0.05,
-            dls_lambda: 0.05,
-            inertia_threshold: 1e-5,
-            inertia_ridge: 1e-4,
-            task_inertia_threshold: 0.01,
-            task_inertia_ridge: 0.01,
+            dls_sigma: 0.1,
+            dls_lambda: 0.1,
+            inertia_threshold: 1e-4,
+            inertia_ridge: 5e-5,
+            task_inertia_threshold: 7e-3,
+            task_inertia_ridge: 7e-3,
         }
     }
 }
 
 impl Regularization {
-    /// Checks that every parameter is finite and non-negative.
+    /// Checks that every parameter is finite and non-negative, and the floor on `M` at most its threshold.
     pub fn validate(&self) -> Result<(), ControlError> {
         for (name, value) in [
             ("regularization.dls_sigma", self.dls_sigma),
@@ -272,6 +283,13 @@ impl Regularization {
             ("regularization.task_inertia_ridge", self.task_inertia_ridge),
         ] {
             non_negative(name, value)?;
+        }
+        if self.inertia_ridge > self.inertia_threshold {
+            return Err(ControlError::InvalidGain {
+                name: "regularization.inertia_ridge",
+                value: self.inertia_ridge,
+                reason: "the floor on M must not exceed regularization.inertia_threshold",
+            });
         }
         Ok(())
     }

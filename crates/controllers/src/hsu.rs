@@ -10,7 +10,7 @@ use crate::law::Law;
 use crate::linalg::mul;
 use crate::posture::posture_gradient_rate;
 use crate::task::Task;
-use crate::workspace::{check_torque, BackwardDifference, Kinematics, Level, Workspace};
+use crate::workspace::{BackwardDifference, Kinematics, Level, Workspace};
 
 /// Law 3, `hsu`: Hsu's acceleration-based control (Hsu, Hauser & Sastry 1989), paper Section III-B.1,
 /// eqs. (20)-(31), in the paper's rearranged form (26)-(29) with `h = ξ₁ = -α ∇g`:
@@ -108,7 +108,7 @@ impl TaskController for Hsu {
         // (27)-(28) q̈_r = J† (ẍ_r - J̇ q̇) + N ξ₂ into n1
         ws.redundancy_resolution(Level::Acceleration);
         // (26) τ = M q̈_r + C + g
-        tau.copy_from_slice(rnea(&ws.model, &mut ws.data, input.q, input.qdot, ws.n1.as_slice())?.as_slice());
-        check_torque(tau)
+        ws.tau.copy_from_slice(rnea(&ws.model, &mut ws.data, input.q, input.qdot, ws.n1.as_slice())?.as_slice());
+        ws.finish(tau)
     }
 }

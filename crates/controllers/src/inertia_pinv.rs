@@ -1,23 +1,26 @@
 //! The inertia-weighted (dynamically consistent) pseudoinverse `J̄ = M⁻¹ Jᵀ (J M⁻¹ Jᵀ)⁻¹` (paper eq. (54)), the
 //! task-space inertia `M̄ = (J M⁻¹ Jᵀ)⁻¹` (44) and the torque null-space projector `I - Jᵀ J̄ᵀ` (50), all
-//! through the Cholesky factor `M_λ = L Lᵀ`, ridge-regularised as the paper needed:
-//! `M_λ = M + λ_M I` and `M̄ = (J M_λ⁻¹ Jᵀ + λ_x I)⁻¹`, with `λ_M`, `λ_x` chosen adaptively (zero for a
-//! well-conditioned, positive definite `M`; see [`crate::Regularization`]).
+//! through the Cholesky factor `M_λ = L D Lᵀ`, regularised as the paper needed: `M_λ` is `M` with its
+//! eigenvalues below a threshold raised smoothly onto a floor ([`crate::SpectralFloor`]), and
+//! `M̄ = (J M_λ⁻¹ Jᵀ + λ_x I)⁻¹` with the damping schedule of [`crate::SpdFactor::factor_damped`] (both zero for
+//! a well-conditioned, positive definite `M`; see [`crate::Regularization`]).
 //!
 //! With `M_λ = L D Lᵀ` and `W = L⁻¹ Jᵀ`: `J M_λ⁻¹ Jᵀ = Wᵀ D⁻¹ W` and `J M_λ⁻¹ z = Wᵀ D⁻¹ (L⁻¹ z)`, so only
 //! forward substitutions are needed.
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::cholesky::{Estimate, SpdFactor};
+use crate::cholesky::SpdFactor;
 use crate::error::ControlError;
 use crate::gains::Regularization;
 use crate::linalg::mul_tr;
+use crate::pinv::{position_mean, position_row_mean};
+use crate::spectral_floor::RegularizedInertia;
 
 /// The factors of `M_λ` and of `J M_λ⁻¹ Jᵀ + λ_x I` for one state, and the products the torque laws need.
 #[derive(Clone, Debug)]
 pub struct InertiaWeightedPinv {
-    mass: SpdFactor,
+    mass: RegularizedInertia,
     w: DMatrix<f64>,
     task_inverse_inertia: DMatrix<f64>,
     task: SpdFactor,
@@ -29,7 +32,7 @@ impl InertiaWeightedPinv {
     /// Storage for an `m x n` Jacobian and an `n x n` inertia matrix.
     pub fn new(m: usize, n: usize) -> Self {
         InertiaWeightedPinv {
-            mass: SpdFactor::new(n),
+            mass: RegularizedInertia::new(n),
             w: DMatrix::zeros(n, m),
             task_inverse_inertia: DMatrix::zeros(m, m),
             task: SpdFactor::new(m),
@@ -38,15 +41,21 @@ impl InertiaWeightedPinv {
         }
     }
 
-    /// Factorises `M_λ` and `J M_λ⁻¹ Jᵀ + λ_x I`. Returns `(λ_M, λ_x)`.
+    /// Factorises `M_λ` and `J M_λ⁻¹ Jᵀ + λ_x I`. Returns `(λ_M, λ_x)`: the largest eigenvalue raise of the
+    /// floor on `M` and the ridge on `J M_λ⁻¹ Jᵀ`.
+    ///
+    /// With `t = inertia_threshold · tr(M)/n`: if `M` is positive definite with `1/tr(M⁻¹) ≥ t`, every eigenvalue
+    /// is at least `t` and `M` itself is factorised (no eigen-decomposition); otherwise `M`'s eigenvalues below
+    /// `t` are raised onto the floor `inertia_ridge · tr(M)/n`. `M` with a trace that is not positive (a model
+    /// without mass) gets the last-resort shift of [`crate::SpdFactor`].
     pub fn factor(
         &mut self,
         mass: &DMatrix<f64>,
         jac: &DMatrix<f64>,
         reg: &Regularization,
     ) -> Result<(f64, f64), ControlError> {
-        let ridge_m =
-            self.mass.factor_regularized(mass, Estimate::SmallestPivot, reg.inertia_threshold, reg.inertia_ridge, "M")?;
+        let ridge_m = self.mass.factor(mass, reg)?;
+        let mean = self.mass.mean();
         // W = L⁻¹ Jᵀ: the task rows of J as columns, substituted together
         let (m, n) = (jac.nrows(), jac.ncols());
         let w = self.w.as_mut_slice();
@@ -55,9 +64,9 @@ impl InertiaWeightedPinv {
                 w[i * n + j] = x;
             }
         }
-        self.mass.solve_unit_lower_columns_in_place(self.w.as_mut_slice(), m);
+        self.mass.factor_of().solve_unit_lower_columns_in_place(self.w.as_mut_slice(), m);
         // J M_λ⁻¹ Jᵀ = Wᵀ D⁻¹ W (lower triangle)
-        let inv_pivot = self.mass.inverse_pivots();
+        let inv_pivot = self.mass.factor_of().inverse_pivots();
         for c in 0..m {
             let wc = &self.w.as_slice()[c * n..(c + 1) * n];
             for r in c..m {
@@ -65,9 +74,11 @@ impl InertiaWeightedPinv {
                 self.task_inverse_inertia[(r, c)] = wr.iter().zip(wc).zip(inv_pivot).map(|((a, b), p)| a * b * p).sum();
             }
         }
-        let ridge_x = self.task.factor_regularized(
+        // the scale σ̄² / (tr(M)/n) of J M⁻¹ Jᵀ (1/kg): from M, not M_λ, whose floored directions would inflate it
+        let scale = if mean > 0.0 { position_row_mean(jac) / mean } else { position_mean(&self.task_inverse_inertia) };
+        let ridge_x = self.task.factor_damped(
             &self.task_inverse_inertia,
-            Estimate::InverseTrace,
+            scale,
             reg.task_inertia_threshold,
             reg.task_inertia_ridge,
             "J M⁻¹ Jᵀ",
@@ -85,8 +96,9 @@ impl InertiaWeightedPinv {
     fn half_solve(&mut self, z: &[f64]) {
         let zn = self.zn.as_mut_slice();
         zn.copy_from_slice(z);
-        self.mass.solve_unit_lower_in_place(zn);
-        for (x, &p) in zn.iter_mut().zip(self.mass.inverse_pivots()) {
+        let factor = self.mass.factor_of();
+        factor.solve_unit_lower_in_place(zn);
+        for (x, &p) in zn.iter_mut().zip(factor.inverse_pivots()) {
             *x *= p;
         }
     }
@@ -111,6 +123,6 @@ impl InertiaWeightedPinv {
 
     /// `(λ_M, λ_x)` of the last [`InertiaWeightedPinv::factor`].
     pub fn ridges(&self) -> (f64, f64) {
-        (self.mass.ridge(), self.task.ridge())
+        (self.mass.raise(), self.task.ridge())
     }
 }

@@ -8,7 +8,7 @@ use crate::gains::Gains;
 use crate::law::Law;
 use crate::linalg::mul_tr_add;
 use crate::task::Task;
-use crate::workspace::{check_torque, Kinematics, Workspace};
+use crate::workspace::{Kinematics, Workspace};
 
 /// Law 6, `khatib`: Khatib's operational space control (Khatib 1987), paper Section III-C.1, eqs. (43)-(54):
 ///
@@ -66,8 +66,8 @@ impl TaskController for Khatib {
         }
         ws.jbar.task_force_in_place(ws.m1.as_mut_slice());
         // τ = τ_null + Jᵀ F
-        tau.copy_from_slice(ws.n3.as_slice());
-        mul_tr_add(&ws.jac, ws.m1.as_slice(), tau);
-        check_torque(tau)
+        ws.tau.copy_from_slice(ws.n3.as_slice());
+        mul_tr_add(&ws.jac, ws.m1.as_slice(), ws.tau.as_mut_slice());
+        ws.finish(tau)
     }
 }

@@ -44,7 +44,8 @@
 //! |---|---|
 //! | damped least-squares `J† = Jᵀ(JJᵀ + λ²I)⁻¹`, `N = I - J†J`, `J̇†` | [`DampedPinv`] |
 //! | `J̄ = M_λ⁻¹Jᵀ(J M_λ⁻¹ Jᵀ + λ_x I)⁻¹`, `M̄`, `I - Jᵀ J̄ᵀ` | [`InertiaWeightedPinv`] |
-//! | Cholesky with adaptive ridge on preallocated storage | [`SpdFactor`] |
+//! | Cholesky with the continuous damping schedule on preallocated storage | [`SpdFactor`] |
+//! | the spectral floor of `M` (Jacobi eigen-decomposition) | [`SpectralFloor`] |
 //! | posture cost (9), `∇g`, `d/dt ∇g` | [`posture_cost_and_gradient`], [`posture_gradient_rate`] |
 //! | one set of gains for all laws, the regularisation | [`Gains`], [`Regularization`] |
 //! | gains by meaning: bandwidths and damping ratios converted per law | [`ClosedLoopSpec`], [`Conversion`] |
@@ -88,6 +89,7 @@ mod closed_loop;
 mod controller;
 mod dyn1;
 mod dyn2;
+mod eigen;
 mod error;
 mod gains;
 mod hsu;
@@ -98,6 +100,7 @@ mod linalg;
 mod pinv;
 mod posture;
 mod retune;
+mod spectral_floor;
 pub mod stack;
 mod task;
 mod vel;
@@ -106,7 +109,7 @@ mod workspace;
 
 pub use acc1::Acc1;
 pub use acc2::Acc2;
-pub use cholesky::{Estimate, SpdFactor};
+pub use cholesky::{Damping, SpdFactor};
 pub use closed_loop::{ClosedLoopSpec, Conversion};
 pub use controller::{StepInput, StepReport, TaskController, TaskFeedback};
 pub use dyn1::Dyn1;
@@ -119,6 +122,7 @@ pub use khatib::Khatib;
 pub use law::Law;
 pub use pinv::DampedPinv;
 pub use posture::{posture_cost_and_gradient, posture_gradient_rate};
+pub use spectral_floor::{floored_eigenvalue, SpectralFloor};
 pub use stack::{Constrained, Limits, Metric, MetricLaw, Nominal, StackInput, StackLevel, StackTask, TaskReference, TaskResolution, TaskStack};
 pub use task::{orientation_error, Task};
 pub use vel::Vel;

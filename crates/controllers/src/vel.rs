@@ -7,7 +7,7 @@ use crate::error::ControlError;
 use crate::gains::Gains;
 use crate::law::Law;
 use crate::task::Task;
-use crate::workspace::{check_torque, BackwardDifference, Kinematics, Level, Workspace};
+use crate::workspace::{BackwardDifference, Kinematics, Level, Workspace};
 
 /// Law 2, `vel`: velocity-based control without joint velocity integration, paper Section III-A.2,
 /// eqs. (15)-(19).
@@ -62,9 +62,9 @@ impl TaskController for Vel {
         // (17) τ = rnea(q, q̇, q̈_r) + K_qd (q̇_r - q̇)
         let t = rnea(&ws.model, &mut ws.data, input.q, input.qdot, ws.n2.as_slice())?;
         let kqd = &ws.gains.kqd;
-        for i in 0..tau.len() {
-            tau[i] = t[i] + kqd[i] * (ws.n1[i] - input.qdot[i]);
+        for i in 0..ws.tau.len() {
+            ws.tau[i] = t[i] + kqd[i] * (ws.n1[i] - input.qdot[i]);
         }
-        check_torque(tau)
+        ws.finish(tau)
     }
 }

@@ -8,7 +8,7 @@ use crate::error::ControlError;
 use crate::gains::Gains;
 use crate::law::Law;
 use crate::task::Task;
-use crate::workspace::{check_torque, BackwardDifference, Kinematics, Level, Workspace};
+use crate::workspace::{BackwardDifference, Kinematics, Level, Workspace};
 
 /// Law 1, `vel-int`: velocity-based control with joint velocity integration, paper Section III-A.1,
 /// eqs. (10)-(14).
@@ -94,9 +94,9 @@ impl TaskController for VelInt {
         // (14): M(q_r) q̈_r + C(q_r, q̇_r) + g(q_r) = rnea(q_r, q̇_r, q̈_r), plus the joint PD
         let t = rnea(&ws.model, &mut ws.data, self.q_r.as_slice(), ws.n1.as_slice(), ws.n2.as_slice())?;
         let g = &ws.gains;
-        for i in 0..tau.len() {
-            tau[i] = t[i] + g.kqd[i] * (ws.n1[i] - input.qdot[i]) + g.kqp[i] * (self.q_r[i] - input.q[i]);
+        for i in 0..ws.tau.len() {
+            ws.tau[i] = t[i] + g.kqd[i] * (ws.n1[i] - input.qdot[i]) + g.kqp[i] * (self.q_r[i] - input.q[i]);
         }
-        check_torque(tau)
+        ws.finish(tau)
     }
 }

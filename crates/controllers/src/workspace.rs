@@ -73,6 +73,8 @@ pub(crate) struct Workspace {
     pub(crate) n3: DVector<f64>,
     /// Scratch task-space vector (m).
     pub(crate) m1: DVector<f64>,
+    /// The torque of this step (n), copied to the caller's buffer only when it is complete and finite.
+    pub(crate) tau: DVector<f64>,
     pub(crate) report: StepReport,
 }
 
@@ -103,6 +105,7 @@ impl Workspace {
             n2: DVector::zeros(n),
             n3: DVector::zeros(n),
             m1: DVector::zeros(m),
+            tau: DVector::zeros(n),
             report: StepReport::default(),
         })
     }
@@ -246,11 +249,16 @@ impl Workspace {
     }
 }
 
-/// Checks that the torque is finite (a model that overflows must give an error, never a NaN torque).
-pub(crate) fn check_torque(tau: &[f64]) -> Result<(), ControlError> {
-    match tau.iter().position(|t| !t.is_finite()) {
-        Some(index) => Err(ControlError::NonFinite { what: "tau", index, value: tau[index] }),
-        None => Ok(()),
+impl Workspace {
+    /// The common end of every step: checks that the torque computed into `self.tau` is finite (a model that
+    /// overflows must give an error, never a NaN torque) and only then writes it to the caller's `tau`, so that
+    /// a failed step leaves the caller's buffer as it was.
+    pub(crate) fn finish(&self, tau: &mut [f64]) -> Result<(), ControlError> {
+        if let Some(index) = self.tau.iter().position(|t| !t.is_finite()) {
+            return Err(ControlError::NonFinite { what: "tau", index, value: self.tau[index] });
+        }
+        tau.copy_from_slice(self.tau.as_slice());
+        Ok(())
     }
 }
 

@@ -8,8 +8,8 @@ use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use taskspace_controllers::{
-    orientation_error, posture_cost_and_gradient, posture_gradient_rate, DampedPinv, Estimate, InertiaWeightedPinv,
-    Regularization, SpdFactor,
+    floored_eigenvalue, orientation_error, posture_cost_and_gradient, posture_gradient_rate, DampedPinv, Damping,
+    InertiaWeightedPinv, Regularization, SpdFactor, SpectralFloor,
 };
 use taskspace_dynamics::{crba, point_jacobian, Data};
 
@@ -30,7 +30,8 @@ fn a_well_conditioned_matrix_is_factorised_exactly() {
     for k in [1, 3, 6, 7] {
         let a = random_spd(k, 0.1, &mut rng);
         let mut f = SpdFactor::new(k);
-        assert_eq!(f.factor_regularized(&a, Estimate::InverseTrace, 1e-3, 1.0, "A").unwrap(), 0.0);
+        assert_eq!(f.factor_damped(&a, a.trace() / k as f64, 1e-3, 1.0, "A").unwrap(), 0.0);
+        assert_eq!(f.damping(), Damping::Exact);
         let b = DVector::from_fn(k, |_, _| rng.gen_range(-1.0..1.0));
         let x = solve(&f, &b);
         assert!((&a * &x - &b).amax() < 1e-12);
@@ -39,68 +40,88 @@ fn a_well_conditioned_matrix_is_factorised_exactly() {
 
 #[test]
 fn a_nearly_singular_matrix_gets_the_continuous_ridge() {
-    // A = diag(1, s): 1/tr(A⁻¹) = s / (1 + s), ridge = max (1 - that / threshold)
+    // A = c diag(1, s) with the scale tr(A)/2 = c (1 + s)/2: 1/tr(A⁻¹) = c s / (1 + s),
+    // ridge = max_ridge · scale · (1 - that / (threshold · scale)), and max_ridge · scale at s = 0 (continuous).
     let (threshold, max_ridge) = (1e-2, 1e-1);
     let mut f = SpdFactor::new(2);
-    let mut previous = 0.0;
-    for s in [2e-2, 1e-2, 5e-3, 1e-3, 1e-6, 0.0] {
-        let a = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, s]));
-        let ridge = f.factor_regularized(&a, Estimate::InverseTrace, threshold, max_ridge, "A").unwrap();
-        let est = if s > 0.0 { s / (1.0 + s) } else { 0.0 };
-        let expected = if est >= threshold { 0.0 } else { max_ridge * (1.0 - est / threshold) };
-        assert!((ridge - expected).abs() < 1e-12, "s = {s}: ridge {ridge}, expected {expected}");
-        assert!(ridge >= previous, "the ridge grows as A becomes singular");
-        previous = ridge;
-        let b = DVector::from_vec(vec![1.0, 1.0]);
-        let shifted = &a + DMatrix::identity(2, 2) * ridge;
-        assert!((shifted * solve(&f, &b) - b).amax() < 1e-9);
+    for c in [1.0, 1e-4, 1e3] {
+        let mut previous = 0.0;
+        for s in [5e-2, 2e-2, 1e-2, 5e-3, 1e-3, 1e-6, 1e-12, 0.0] {
+            let a = DMatrix::from_diagonal(&DVector::from_vec(vec![c, c * s]));
+            let ridge = f.factor_damped(&a, c * (1.0 + s) / 2.0, threshold, max_ridge, "A").unwrap();
+            let mean = c * (1.0 + s) / 2.0;
+            let est = c * s / (1.0 + s);
+            let expected = if est >= threshold * mean { 0.0 } else { max_ridge * mean * (1.0 - est / (threshold * mean)) };
+            assert!((ridge - expected).abs() < 1e-12 * c, "c = {c}, s = {s}: ridge {ridge}, expected {expected}");
+            assert!(ridge >= previous, "the ridge grows as A becomes singular");
+            previous = ridge;
+            let b = DVector::from_vec(vec![1.0, 1.0]);
+            let shifted = &a + DMatrix::identity(2, 2) * ridge;
+            assert!((&shifted * solve(&f, &b) - &b).amax() < 1e-9 * shifted.amax().max(1.0) * (1.0 / c).max(1.0));
+        }
+        assert_eq!(f.damping(), Damping::Saturated, "singular: the limit of the schedule");
     }
 }
 
 #[test]
-fn the_pivot_estimate_ridges_a_singular_inertia_but_not_an_ill_conditioned_one() {
-    // a massless last joint: a zero pivot
-    let mut a = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, 0.5, 0.0]));
-    a[(1, 0)] = 0.2;
-    a[(0, 1)] = 0.2;
-    let mut f = SpdFactor::new(3);
-    let ridge = f.factor_regularized(&a, Estimate::SmallestPivot, 1e-5, 1e-4, "M").unwrap();
-    assert!(ridge >= 1e-4, "ridge {ridge}");
-    // [[1, 1], [1, 1 + δ]]: pivots 1 and δ, λ_min ≈ 1/tr(A⁻¹) ≈ δ/2; a threshold between them separates the
-    // estimates (the pivot never underestimates λ_min, the inverse trace never overestimates it)
-    let delta = 1e-6;
-    let b = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0 + delta]);
-    let mut f = SpdFactor::new(2);
-    assert_eq!(f.factor_regularized(&b, Estimate::SmallestPivot, 0.7 * delta, 1e-4, "M").unwrap(), 0.0);
-    assert!(f.factor_regularized(&b, Estimate::InverseTrace, 0.7 * delta, 1e-4, "M").unwrap() > 0.0);
-}
-
-#[test]
-fn an_indefinite_matrix_is_shifted_until_it_is_well_conditioned() {
+fn a_matrix_that_is_not_positive_semidefinite_gets_the_last_resort_shift() {
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     for k in [3, 7] {
         for negative in [-1e-4, -0.1, -10.0] {
             let mut a = random_spd(k, 0.01, &mut rng);
             let lambda_min = a.symmetric_eigenvalues().min();
             a -= DMatrix::identity(k, k) * (lambda_min - negative); // now λ_min = negative
-            let (threshold, max_ridge) = (1e-3, 1e-2);
             let mut f = SpdFactor::new(k);
-            let estimate = if negative < -1.0 { Estimate::SmallestPivot } else { Estimate::InverseTrace };
-            let ridge = f.factor_regularized(&a, estimate, threshold, max_ridge, "A").unwrap();
+            let ridge = f.factor_damped(&a, 1.0, 1e-3, 1e-4, "A").unwrap();
             let shifted = &a + DMatrix::identity(k, k) * ridge;
-            let eig = shifted.symmetric_eigenvalues();
-            assert!(eig.min() > 0.0, "k = {k}, λ_min {negative}: ridge {ridge} leaves λ_min {}", eig.min());
-            assert!(1.0 / eig.map(|e| 1.0 / e).sum() >= threshold * (1.0 - 1e-9), "well conditioned");
-            assert!(ridge < 2.0 * (threshold * k as f64 - negative) + max_ridge, "ridge {ridge} not far beyond the need");
+            assert!(shifted.symmetric_eigenvalues().min() > 0.0, "k = {k}, λ_min {negative}: ridge {ridge}");
             let b = DVector::from_fn(k, |_, _| rng.gen_range(-1.0..1.0));
-            assert!((&shifted * solve(&f, &b) - &b).amax() < 1e-9);
+            assert!((&shifted * solve(&f, &b) - &b).amax() < 1e-9 * shifted.amax());
         }
     }
-    // and a matrix of zeros
+    // a matrix of zeros, and one that is not finite
     let mut f = SpdFactor::new(3);
-    for estimate in [Estimate::InverseTrace, Estimate::SmallestPivot] {
-        assert!(f.factor_regularized(&DMatrix::zeros(3, 3), estimate, 1e-3, 1e-2, "A").unwrap() > 0.0);
+    assert!(f.factor_damped(&DMatrix::zeros(3, 3), 0.0, 1e-3, 1e-2, "A").unwrap() > 0.0);
+    assert_eq!(f.damping(), Damping::LastResort);
+    assert!(f.factor_damped(&DMatrix::from_element(3, 3, f64::NAN), f64::NAN, 1e-3, 1e-2, "A").is_err());
+}
+
+#[test]
+fn the_spectral_floor_raises_only_the_eigenvalues_below_the_threshold() {
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    for k in [1, 2, 3, 7] {
+        let mut floor = SpectralFloor::new(k);
+        for shift in [0.5, 0.0, -0.05, -3.0] {
+            let a = random_spd(k, 0.0, &mut rng) + DMatrix::identity(k, k) * shift;
+            let exact = a.clone().symmetric_eigen();
+            let (t, phi) = (0.2, 0.05);
+            let raise = floor.apply(&a, t, phi);
+            // the eigen-decomposition: the eigenvalues to round-off
+            let mut mine: Vec<f64> = floor.eigenvalues().collect();
+            let mut theirs: Vec<f64> = exact.eigenvalues.iter().copied().collect();
+            mine.sort_by(f64::total_cmp);
+            theirs.sort_by(f64::total_cmp);
+            assert!(max_abs_diff(&mine, &theirs) < 1e-12 * a.amax(), "k = {k}: {mine:?} vs {theirs:?}");
+            // M_λ = V f(Λ) Vᵀ
+            let f = exact.eigenvalues.map(|l| floored_eigenvalue(l, t, phi));
+            let expected = &exact.eigenvectors * DMatrix::from_diagonal(&f) * exact.eigenvectors.transpose();
+            assert!((floor.floored() - &expected).amax() < 1e-12 * a.amax().max(1.0), "k = {k}, shift {shift}");
+            let largest = exact.eigenvalues.iter().map(|&l| floored_eigenvalue(l, t, phi) - l).fold(0.0, f64::max);
+            assert!((raise - largest).abs() < 1e-12 * a.amax().max(1.0));
+            if theirs[0] >= t {
+                assert_eq!(raise, 0.0);
+                assert_eq!(floor.floored(), &a, "nothing below the threshold: M itself");
+            }
+            assert!(floor.floored().symmetric_eigenvalues().min() > phi * (1.0 - 1e-9));
+        }
     }
+    // f is continuous with its slope at the threshold, increasing, and tends to the floor
+    let (t, phi, h) = (1e-3, 2e-4, 1e-9);
+    assert!((floored_eigenvalue(t - h, t, phi) - (t - h)).abs() < 1e-15);
+    assert!(((floored_eigenvalue(t - h, t, phi) - floored_eigenvalue(t - 2.0 * h, t, phi)) / h - 1.0).abs() < 1e-5);
+    assert!((floored_eigenvalue(-1.0, t, phi) - phi).abs() < 1e-15);
+    let samples: Vec<f64> = (0..100).map(|i| floored_eigenvalue(-2e-3 + 4e-5 * i as f64, t, phi)).collect();
+    assert!(samples.windows(2).all(|w| w[1] > w[0]));
 }
 
 #[test]
@@ -136,33 +157,43 @@ fn damped_least_squares_is_the_pseudoinverse_away_from_singularities() {
 
 #[test]
 fn the_analytic_pinv_rate_is_the_derivative_of_the_damped_pinv() {
-    // d/dt J†(q(t)) along q̇, by central differences of J(q ± h q̇), damped or not (λ held constant).
+    // d/dt J†(q(t)) along q̇, by central differences of the damped J† at q ± h q̇, with the damping λ²(q) of each
+    // (the schedule), inside and outside the damped region: with the default thresholds, where the damping
+    // follows the schedule, and where J Jᵀ is far from its threshold (λ² saturated: dls_sigma = 10).
     let model = sarcos();
     let frame = model.frame_id("hand").unwrap();
     let mut data = Data::new(&model);
     let mut rng = ChaCha8Rng::seed_from_u64(4);
-    for reg in [Regularization::default(), Regularization { dls_sigma: 10.0, ..Regularization::default() }] {
+    let scheduled = Regularization { dls_sigma: 0.9, dls_lambda: 0.5, ..Regularization::default() };
+    let saturated = Regularization { dls_sigma: 10.0, ..Regularization::default() };
+    let mut damped_states = 0;
+    for reg in [Regularization::default(), scheduled, saturated] {
         for _ in 0..10 {
             let (q, v) = random_state(&model, &mut rng);
             let k = kinematics(&model, &taskspace_controllers::Task::default(), &q, &v);
             let jdot = taskspace_dynamics::point_jacobian_time_variation(&model, &mut data, &q, &v, frame, &Vector3::zeros()).unwrap().clone();
             let mut pinv = DampedPinv::new(3, 7);
-            pinv.factor(&k.jac, &reg).unwrap();
-            let lambda2 = pinv.damping();
+            let lambda2 = pinv.factor(&k.jac, &reg).unwrap();
+            damped_states += (lambda2 > 0.0) as usize;
             let u: Vec<f64> = (0..3).map(|_| rng.gen_range(-1.0..1.0)).collect();
             let mut rate = vec![0.0; 7];
             pinv.rate_apply(&k.jac, &jdot, &u, &mut rate);
             let mut damped = |dq: f64| {
                 let qq: Vec<f64> = q.iter().zip(&v).map(|(a, b)| a + dq * b).collect();
                 let j = point_jacobian(&model, &mut data, &qq, frame, &Vector3::zeros()).unwrap().clone();
-                j.transpose() * (&j * j.transpose() + DMatrix::identity(3, 3) * lambda2).try_inverse().unwrap()
+                let mut p = DampedPinv::new(3, 7);
+                p.factor(&j, &reg).unwrap();
+                let mut matrix = DMatrix::zeros(7, 3);
+                p.matrix_into(&j, &mut matrix);
+                matrix
             };
             let h = 1e-6;
             let fd = (damped(h) - damped(-h)) / (2.0 * h) * DVector::from_vec(u);
             let err = (DVector::from_vec(rate) - &fd).amax();
-            assert!(err < 1e-6 * fd.amax().max(1.0), "λ² = {lambda2}: J̇† u off by {err:e}");
+            assert!(err < 1e-6 * fd.amax().max(1.0), "λ² = {lambda2}: J̇† u off by {err:e} (|J̇† u| {:.3e})", fd.amax());
         }
     }
+    assert!(damped_states >= 15, "only {damped_states} damped states");
 }
 
 #[test]

@@ -70,9 +70,10 @@ fn for_exact_samples(law: Law, gains: &Gains, mut check: impl FnMut(&str, &Model
                 check(name, &model, &task, &gains, &s, &tau);
             }
         }
-        // A third of uniformly random Panda poses are within σ_min(J) < 5 cm of a wrist singularity, where the
-        // damped least squares is rightly active; the default arm is almost never damped.
-        assert!(exact >= STATES * 6 / 10, "{law} {name}: only {exact} of {STATES} states without regularisation");
+        // About 40 % of uniformly random Panda poses are within σ_min(J) < 0.1 σ̄ (6 cm for the Panda) of a
+        // wrist singularity, where the damped least squares is rightly active; the default arm is almost never
+        // damped.
+        assert!(exact >= STATES * 55 / 100, "{law} {name}: only {exact} of {STATES} states without regularisation");
     }
 }
 

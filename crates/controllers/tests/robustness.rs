@@ -153,3 +153,28 @@ proptest! {
         }
     }
 }
+
+/// A step that fails writes nothing: the caller's buffer keeps what it held (here the last torque applied), never
+/// NaN or a half-written τ. A hand of 1e308 kg makes every law's dynamics overflow after its input checks passed.
+#[test]
+fn a_failed_step_leaves_the_torque_buffer_as_it_was() {
+    let body = Inertia { mass: 1e308, first_moment: Vector3::new(1e307, 0.0, 0.0), rotational: Matrix3::identity() * 1e308 };
+    let overflowing = sarcos().with_body_inertia_unchecked(6, body).unwrap();
+    let q = Gains::default().q_rest;
+    let v = vec![0.5; 7];
+    let task = Task::default();
+    let x_d = far_reference(&task, &kinematics(&sarcos(), &task, &q, &v).x);
+    let previous = vec![7.0, -6.0, 5.0, -4.0, 3.0, -2.0, 1.0];
+    for law in Law::all() {
+        let mut c = build(law, &overflowing, &task, &Gains::default());
+        let mut tau = previous.clone();
+        let err = c.step(&StepInput::new(&q, &v, &x_d, &[0.3; 3], &[2.0; 3], 0.002), &mut tau);
+        assert!(err.is_err(), "{law}: τ = {tau:?} from an overflowing model");
+        assert_eq!(tau, previous, "{law}: the failed step wrote {tau:?}");
+        // and bad input, rejected before any work
+        let mut bad_q = q.clone();
+        bad_q[2] = f64::NAN;
+        assert!(c.step(&StepInput::new(&bad_q, &v, &x_d, &[0.3; 3], &[2.0; 3], 0.002), &mut tau).is_err());
+        assert_eq!(tau, previous, "{law}: the rejected step wrote {tau:?}");
+    }
+}

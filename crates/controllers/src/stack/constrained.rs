@@ -4,29 +4,31 @@
 use nalgebra::{DMatrix, DVector};
 use taskspace_dynamics::{crba, nle, Data, Model};
 
-use crate::cholesky::{Estimate, SpdFactor};
 use crate::controller::{StepInput, StepReport, TaskController};
-use crate::error::ControlError;
+use crate::error::{check_len, ControlError};
 use crate::gains::Gains;
 use crate::law::Law;
+use crate::spectral_floor::RegularizedInertia;
 use crate::stack::limits::Limits;
 use crate::stack::qp::LimitQp;
 use crate::task::Task;
 
 /// A law whose command respects [`Limits`]: the unconstrained law's torque `τ₀` gives the joint acceleration
-/// `q̈₀ = M⁻¹ (τ₀ - C - g)` it asks for; if `τ₀` and `q̈₀` already respect every limit, `τ₀` is returned
+/// `q̈₀ = M_λ⁻¹ (τ₀ - C - g)` it asks for; if `τ₀` and `q̈₀` already respect every limit, `τ₀` is returned
 /// unchanged (so the constrained law *is* the law while no limit is active); otherwise the command is
 ///
 /// ```text
-/// q̈* = argmin ½ (q̈ - q̈₀)ᵀ P (q̈ - q̈₀)  s.t.  |M q̈ + C + g| ≤ τ_max,  lo(q, q̇, Δt) ≤ q̈ ≤ hi(q, q̇, Δt)
-/// τ  = M q̈* + C + g
+/// q̈* = argmin ½ (q̈ - q̈₀)ᵀ P (q̈ - q̈₀)  s.t.  |M_λ q̈ + C + g| ≤ τ_max,  lo(q, q̇, Δt) ≤ q̈ ≤ hi(q, q̇, Δt)
+/// τ  = M_λ q̈* + C + g
 /// ```
 ///
 /// with the law's own metric: `P = I` for laws 1-5, which resolve the redundancy with the Euclidean `J†`
-/// (the torque metric `W = M⁻²` of [`crate::Metric::InverseInertiaSquared`]), and `P = M` for laws 6-8, which
+/// (the torque metric `W = M⁻²` of [`crate::Metric::InverseInertiaSquared`]), and `P = M_λ` for laws 6-8, which
 /// use the inertia-weighted `J̄` (`W = M⁻¹`, the kinetic energy of the torque change). The bounds `lo`, `hi`
 /// keep the velocity limits at the end of the step and the position limits viable with the braking
-/// deceleration of [`Limits`]. `M`, `C + g` are the controller's own model.
+/// deceleration of [`Limits`]. `M`, `C + g` are the controller's own model; `M_λ` is `M` with the laws'
+/// spectral floor ([`crate::Regularization`]), `M` itself on a consistent model, so that the QP stays convex
+/// and `τ ↔ q̈` stays one map when the model is an indefinite identified one.
 ///
 /// **When no command satisfies the limits** the task is what gives way: the QP has no task constraint, only the
 /// distance to the task's command, so the task is relaxed as far as the limits require and the limits never are.
@@ -44,8 +46,10 @@ pub struct Constrained {
     data: Data,
     model: Model,
     mass: DMatrix<f64>,
-    mass_factor: SpdFactor,
+    mass_factor: RegularizedInertia,
     bias: DVector<f64>,
+    /// The law's torque, then the constrained one: the caller's buffer is written only on success.
+    tau: DVector<f64>,
     qddot0: DVector<f64>,
     qddot: DVector<f64>,
     lo: DVector<f64>,
@@ -72,8 +76,9 @@ impl Constrained {
             data: Data::new(&model),
             model,
             mass: DMatrix::zeros(n, n),
-            mass_factor: SpdFactor::new(n),
+            mass_factor: RegularizedInertia::new(n),
             bias: DVector::zeros(n),
+            tau: DVector::zeros(n),
             qddot0: DVector::zeros(n),
             qddot: DVector::zeros(n),
             lo: DVector::zeros(n),
@@ -97,7 +102,7 @@ impl Constrained {
         (self.lo.as_slice(), self.hi.as_slice())
     }
 
-    /// Whether `tau` and its acceleration `M⁻¹ (τ - C - g)` (in `qddot`) respect the limits.
+    /// Whether `tau` and its acceleration `M_λ⁻¹ (τ - C - g)` (in `qddot`) respect the limits.
     fn respects_limits(&self, tau: &[f64], qddot: &[f64]) -> bool {
         (0..tau.len()).all(|i| tau[i].abs() <= self.limits.torque[i] && self.lo[i] <= qddot[i] && qddot[i] <= self.hi[i])
     }
@@ -142,15 +147,16 @@ impl TaskController for Constrained {
     }
 
     fn step(&mut self, input: &StepInput<'_>, tau: &mut [f64]) -> Result<(), ControlError> {
-        self.inner.step(input, tau)?;
+        check_len("tau", tau.len(), self.model.nv())?;
+        self.inner.step(input, self.tau.as_mut_slice())?;
         let n = self.model.nv();
         let (q, v) = (input.q, input.qdot);
         self.mass.copy_from(crba(&self.model, &mut self.data, q)?);
         self.bias.copy_from(nle(&self.model, &mut self.data, q, v)?);
         let reg = &self.inner.gains().regularization;
-        self.mass_factor.factor_regularized(&self.mass, Estimate::SmallestPivot, reg.inertia_threshold, reg.inertia_ridge, "M")?;
+        self.mass_factor.factor(&self.mass, reg)?;
         for i in 0..n {
-            self.qddot0[i] = tau[i] - self.bias[i];
+            self.qddot0[i] = self.tau[i] - self.bias[i];
         }
         self.mass_factor.solve_in_place(self.qddot0.as_mut_slice());
         for i in 0..n {
@@ -166,29 +172,32 @@ impl TaskController for Constrained {
             self.lo[i] = lo;
             self.hi[i] = hi;
         }
-        self.active = !self.respects_limits(tau, self.qddot0.as_slice());
+        self.active = !self.respects_limits(self.tau.as_slice(), self.qddot0.as_slice());
         if !self.active {
+            tau.copy_from_slice(self.tau.as_slice());
             return Ok(());
         }
+        let mass = self.mass_factor.matrix(&self.mass);
         let metric = match self.inner.law() {
-            Law::Khatib | Law::Dyn1 | Law::Dyn2 => Some(&self.mass),
+            Law::Khatib | Law::Dyn1 | Law::Dyn2 => Some(mass),
             _ => None,
         };
         self.qp.solve(
             metric,
             self.qddot0.as_slice(),
-            &self.mass,
+            mass,
             self.bias.as_slice(),
             &self.limits,
             (self.lo.as_slice(), self.hi.as_slice()),
             self.qddot.as_mut_slice(),
         )?;
         for i in 0..n {
-            tau[i] = self.bias[i] + (0..n).map(|j| self.mass[(i, j)] * self.qddot[j]).sum::<f64>();
+            self.tau[i] = self.bias[i] + (0..n).map(|j| mass[(i, j)] * self.qddot[j]).sum::<f64>();
         }
-        if !self.respects_limits(tau, self.qddot.as_slice()) {
+        if !self.respects_limits(self.tau.as_slice(), self.qddot.as_slice()) {
             return Err(ControlError::LimitQp { status: "the solution breaks a limit by more than the margin".into() });
         }
+        tau.copy_from_slice(self.tau.as_slice());
         Ok(())
     }
 }

@@ -5,16 +5,18 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 use taskspace_dynamics::{nle, Model};
 
-use crate::cholesky::{Estimate, SpdFactor};
+use crate::cholesky::SpdFactor;
 use crate::controller::{StepInput, StepReport};
 use crate::error::ControlError;
 use crate::gains::Gains;
 use crate::linalg::mul;
+use crate::pinv::{position_mean, position_row_mean};
+use crate::spectral_floor::RegularizedInertia;
 use crate::task::Task;
-use crate::workspace::{check_torque, Kinematics, Workspace};
+use crate::workspace::{Kinematics, Workspace};
 
 /// The metric `W` of the cost `‖u - u₁‖²_W = (u - u₁)ᵀ W (u - u₁)`, in terms of the controller's inertia matrix
-/// `M_λ` (ridge-regularised as in laws 6-8, [`crate::Regularization`]).
+/// `M_λ` (`M` with the spectral floor of laws 6-8, [`crate::Regularization`]; `M` itself on a consistent model).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Metric {
@@ -62,17 +64,19 @@ pub enum Nominal {
 ///
 /// Law 3 (Hsu) is the `M⁻²` row with its own `q̈₀ = ξ₂` of (29); laws 1 and 2 are velocity-level, and law 5
 /// is none: its null-space torque `N ξ₂` breaks the task constraint (the interference term of (42)), which no
-/// minimiser subject to it can. The inverse `(Kᵀ W⁻¹ K)⁻¹` is damped like the laws' ([`crate::Regularization`]):
-/// `task_inertia_*` for `M⁻¹`, `dls_*` (squared, as in `J Jᵀ`) for `M⁻²`, and `task_inertia_*` squared for `I`.
-/// A step allocates nothing.
+/// minimiser subject to it can. The inverse `(Kᵀ W⁻¹ K)⁻¹` is damped like the laws' ([`crate::Regularization`]),
+/// relative to the arm: `Kᵀ W⁻¹ K` is `J M_λ⁻¹ Jᵀ`, `J Jᵀ`, `J M_λ⁻² Jᵀ` for `M⁻¹`, `M⁻²`, `I`, measured against
+/// `σ̄² / μ`, `σ̄²`, `σ̄² / μ²` (`σ̄² = tr(J_p J_pᵀ)/3`, `μ = tr(M)/n`: what each would be for `M = μ I`) with
+/// `task_inertia_*`, `dls_*` (squared, as in `J Jᵀ`) and `task_inertia_*` again, so that the first two are laws
+/// 6-8's and laws 3-4's schedules. A step allocates nothing.
 #[derive(Clone, Debug)]
 pub struct MetricLaw {
     ws: Workspace,
     metric: Metric,
     nominal: Nominal,
-    /// `M` (CRBA) and the factor of `M_λ`.
+    /// `M` (CRBA), and `M_λ` with its factor.
     mass: DMatrix<f64>,
-    mass_factor: SpdFactor,
+    mass_factor: RegularizedInertia,
     /// `K = M_λ⁻¹ Jᵀ` and `W⁻¹ K` (n x m).
     k: DMatrix<f64>,
     wk: DMatrix<f64>,
@@ -93,7 +97,7 @@ impl MetricLaw {
             metric,
             nominal,
             mass: DMatrix::zeros(n, n),
-            mass_factor: SpdFactor::new(n),
+            mass_factor: RegularizedInertia::new(n),
             k: DMatrix::zeros(n, m),
             wk: DMatrix::zeros(n, m),
             gram: DMatrix::zeros(m, m),
@@ -135,13 +139,7 @@ impl MetricLaw {
         ws.acceleration_reference(input.xddot_d);
         let reg = &ws.gains.regularization;
         self.mass.copy_from(taskspace_dynamics::crba(&ws.model, &mut ws.data, input.q)?);
-        let ridge_m = self.mass_factor.factor_regularized(
-            &self.mass,
-            Estimate::SmallestPivot,
-            reg.inertia_threshold,
-            reg.inertia_ridge,
-            "M",
-        )?;
+        let ridge_m = self.mass_factor.factor(&self.mass, reg)?;
         // K = M_λ⁻¹ Jᵀ, column i from row i of J
         for i in 0..m {
             for a in 0..n {
@@ -160,9 +158,10 @@ impl MetricLaw {
                 }
             }
             Metric::InverseInertiaSquared => {
+                let mass = self.mass_factor.matrix(&self.mass);
                 for i in 0..m {
                     for a in 0..n {
-                        self.wk[(a, i)] = (0..n).map(|b| self.mass[(a, b)] * ws.jac[(i, b)]).sum::<f64>() + ridge_m * ws.jac[(i, a)];
+                        self.wk[(a, i)] = (0..n).map(|b| mass[(a, b)] * ws.jac[(i, b)]).sum::<f64>();
                     }
                 }
             }
@@ -173,12 +172,15 @@ impl MetricLaw {
                 self.gram[(r, c)] = (0..n).map(|a| self.k[(a, r)] * self.wk[(a, c)]).sum();
             }
         }
-        let (threshold, max_ridge) = match self.metric {
-            Metric::InverseInertia => (reg.task_inertia_threshold, reg.task_inertia_ridge),
-            Metric::InverseInertiaSquared => (reg.dls_sigma.powi(2), reg.dls_lambda.powi(2)),
-            Metric::Identity => (reg.task_inertia_threshold.powi(2), reg.task_inertia_ridge.powi(2)),
+        // the scale of Kᵀ W⁻¹ K: its value for M = μ I, from M, not M_λ (whose floored directions would inflate it)
+        let (sigma2, mu) = (position_row_mean(&ws.jac), self.mass_factor.mean());
+        let (mass_power, threshold, max_ridge) = match self.metric {
+            Metric::InverseInertia => (1, reg.task_inertia_threshold, reg.task_inertia_ridge),
+            Metric::InverseInertiaSquared => (0, reg.dls_sigma.powi(2), reg.dls_lambda.powi(2)),
+            Metric::Identity => (2, reg.task_inertia_threshold, reg.task_inertia_ridge),
         };
-        let ridge_x = self.gram_factor.factor_regularized(&self.gram, Estimate::InverseTrace, threshold, max_ridge, "Kᵀ W⁻¹ K")?;
+        let scale = if mu > 0.0 { sigma2 / mu.powi(mass_power) } else { position_mean(&self.gram) };
+        let ridge_x = self.gram_factor.factor_damped(&self.gram, scale, threshold, max_ridge, "Kᵀ W⁻¹ K")?;
         ws.report.inertia_ridge = ridge_m;
         ws.report.task_inertia_ridge = ridge_x;
         // the paper's null-space term into n3, C + g into n2, u₁
@@ -203,9 +205,9 @@ impl MetricLaw {
             ws.m1[i] = ws.task_ref[i] - ws.jdot_v[i] - (0..n).map(|a| self.k[(a, i)] * ws.n1[a]).sum::<f64>();
         }
         self.gram_factor.solve_in_place(ws.m1.as_mut_slice());
-        for (a, t) in tau.iter_mut().enumerate() {
-            *t = self.u1[a] + (0..m).map(|i| self.wk[(a, i)] * ws.m1[i]).sum::<f64>();
+        for a in 0..n {
+            ws.tau[a] = self.u1[a] + (0..m).map(|i| self.wk[(a, i)] * ws.m1[i]).sum::<f64>();
         }
-        check_torque(tau)
+        ws.finish(tau)
     }
 }

@@ -6,7 +6,6 @@
 //! |---|---|
 //! | tasks of a stack and their per-step references | `task.rs` ([`StackTask`], [`TaskReference`]) |
 //! | the recursive null-space resolution with exact projectors and damped tasks | `priority.rs` ([`TaskResolution`]) |
-//! | symmetric eigendecomposition (Jacobi) for the rank of each task in the remaining space | `eigen.rs` |
 //! | the stack at acceleration or torque level | `task_stack.rs` ([`TaskStack`], [`StackLevel`], [`StackInput`]) |
 //! | the Gauss-principle law with metric `W` | `metric.rs` ([`MetricLaw`], [`Metric`], [`Nominal`]) |
 //! | joint limits as acceleration bounds that brake in time | `limits.rs` ([`Limits`]) |
@@ -16,11 +15,11 @@
 //! The stack and the metric law do not implement [`crate::TaskController`]: its [`crate::TaskController::law`] names one of the eight
 //! laws and its [`crate::StepInput`] carries one task reference, while a stack has several tasks and references
 //! and a metric law is a family that contains five of the eight. Both step like a law (measured state in,
-//! torques out, no allocation, typed errors) and reuse the laws' building blocks (task kinematics, [`crate::SpdFactor`]
-//! with the same adaptive ridges, [`crate::Regularization`]).
+//! torques out, no allocation, typed errors, `τ` written only on success) and reuse the laws' building blocks
+//! (task kinematics, the spectral floor on `M` and the continuous damping schedule of [`crate::Regularization`],
+//! relative to the robot).
 
 mod constrained;
-mod eigen;
 mod limits;
 mod metric;
 mod priority;

@@ -25,14 +25,23 @@
 //! decides which directions a task keeps; directions whose `σ²` is below it (an exact singularity of the task in
 //! the remaining space) are left to the lower tasks.
 //!
-//! The damping `λ²` follows [`crate::Regularization`]'s schedule on the estimate `s = 1 / Σᵢ σᵢ⁻²` (the
-//! `1/tr(A⁻¹)` of [`crate::Estimate::InverseTrace`], over the task's directions): `λ² = 0` while `s ≥ threshold`,
-//! `λ² = max_ridge (1 - s / threshold)` below. For the first task, `G`'s nonzero eigenvalues are those of `J Jᵀ`
-//! (`W = I`) or `J M⁻¹ Jᵀ` (`W = M`), so the same thresholds as the paper's laws apply with the same meaning.
+//! The damping `λ²` follows [`crate::Regularization`]'s continuous schedule ([`crate::SpdFactor::factor_damped`])
+//! on the estimate `s = 1 / Σᵢ σᵢ⁻²` over the task's directions (the `1/tr(A⁻¹)` of the laws' damped least
+//! squares), with the thresholds of the task's own size (the caller's `scale`, see [`crate::TaskStack`]):
+//! `λ² = 0` while `s ≥ t`, `λ² = λ²_max (1 - s / t)` below, and `λ²_max` where the task has fewer directions
+//! than `min(m, r)` (its dimension and the freedom left to it), i.e. at an exact singularity of `J Z`, where the
+//! schedule's limit `s → 0` holds. So `λ²` is continuous in `q` also where a direction falls below `tol` and is
+//! handed to the lower tasks. (That hand-over itself changes the null space the lower tasks get, the one
+//! discontinuity of exact strict priorities; it happens only within `√tol` relative of an exact singularity.)
+//! For the first task, `G`'s nonzero eigenvalues are those of `J Jᵀ` (`W = I`) or `J M⁻¹ Jᵀ` (`W = M`), so
+//! with the laws' scales the thresholds of the paper's laws apply with the same meaning. A task that is
+//! structurally deficient in the remaining space (a pose task below a position task of the same frame) is at
+//! such a singularity everywhere and is damped with `λ²_max` throughout: give it only the rows the higher
+//! tasks leave (an orientation task).
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::stack::eigen::SymmetricEigen;
+use crate::eigen::SymmetricEigen;
 
 /// The relative rank tolerance of a task's `G` (see the module documentation).
 const RANK_TOLERANCE: f64 = 1e-10;
@@ -140,7 +149,8 @@ impl PriorityResolution {
 
 
     /// Task `J q̈ = b` (`jac`: m x n with `m = b.len()`), corrected within the current null space (module
-    /// documentation), with the damping schedule `(threshold, max_ridge)`. Updates `qddot` and the null space.
+    /// documentation), with the damping schedule `(t, λ²_max)` (absolute: the relative thresholds times the task's
+    /// scale). Updates `qddot` and the null space.
     pub(crate) fn add_task(
         &mut self,
         jac: &DMatrix<f64>,
@@ -183,16 +193,9 @@ impl PriorityResolution {
                 inverse_sum += 1.0 / self.eig.values[i];
             }
         }
-        let damping = if rank > 0 && threshold > 0.0 {
-            let s = 1.0 / inverse_sum;
-            if s < threshold {
-                max_ridge * (1.0 - s / threshold)
-            } else {
-                0.0
-            }
-        } else {
-            0.0
-        };
+        // s = 1/tr(G⁻¹) over the task's directions; 0 (the schedule's limit) if it has lost one
+        let s = if rank < m.min(r) { 0.0 } else { 1.0 / inverse_sum };
+        let damping = if rank > 0 && threshold > 0.0 && s < threshold { max_ridge * (1.0 - s / threshold) } else { 0.0 };
         // y = Σ vᵢ (vᵢᵀ rhs) / (σᵢ² + λ²); q̈ += Z y
         self.y.fill(0.0);
         for i in 0..r {

@@ -4,13 +4,13 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use serde::{Deserialize, Serialize};
 use taskspace_dynamics::{crba, forward_kinematics, nle, rnea, Data, Model};
 
-use crate::cholesky::{Estimate, SpdFactor};
 use crate::error::{check_len, check_vector, ControlError};
 use crate::gains::Regularization;
+use crate::pinv::position_row_mean;
+use crate::spectral_floor::RegularizedInertia;
 use crate::stack::priority::{PriorityResolution, TaskResolution, TaskWeight};
 use crate::stack::task::{StackTask, TaskReference};
 use crate::task::{orientation_error, quaternion_from_slice, Rates, Task, TaskFrame};
-use crate::workspace::check_torque;
 
 /// The level at which a [`TaskStack`] resolves its priorities, i.e. the metric of its least squares.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -68,11 +68,13 @@ pub struct TaskStack {
     tasks: Vec<StackTask>,
     slots: Vec<Slot>,
     resolution: PriorityResolution,
-    mass_factor: SpdFactor,
-    /// `M + λ_M I` (torque level).
+    /// `M` (torque level) and `M_λ`, its spectral floor.
     mass: DMatrix<f64>,
+    inertia: RegularizedInertia,
     qddot: DVector<f64>,
     scratch: DVector<f64>,
+    /// The torque of this step, copied to the caller's buffer only when it is complete and finite.
+    tau: DVector<f64>,
     resolutions: Vec<TaskResolution>,
     inertia_ridge: f64,
 }
@@ -95,9 +97,12 @@ struct Slot {
 
 impl TaskStack {
     /// A stack of `tasks`, highest priority first, for the controller's `model`, resolved at `level` with the
-    /// damping and ridges of `regularization` (acceleration level: `dls_sigma`, `dls_lambda` on each task's
-    /// `J Z`; torque level: `inertia_*` on `M`, `task_inertia_*` on each task's `J Z Zᵀ Jᵀ`, which for the first
-    /// task is `J M⁻¹ Jᵀ`).
+    /// damping and floor of `regularization` (acceleration level: `dls_sigma`, `dls_lambda` on each task's
+    /// `J Z`; torque level: `inertia_*` on `M`, the laws' spectral floor, and `task_inertia_*` on each task's
+    /// `J Z Zᵀ Jᵀ`, which for the first task is `J M_λ⁻¹ Jᵀ`). As in the laws the thresholds are relative to
+    /// each task's size: `tr(J_p J_pᵀ)/3` (position rows `J_p` of a pose task, every row of the others), divided
+    /// by `tr(M)/n` at torque level, where a posture task's `G` is `I` in the full space and its scale 1; for the
+    /// first frame task these are exactly the laws' scales.
     pub fn new(model: Model, tasks: Vec<StackTask>, level: StackLevel, regularization: Regularization) -> Result<Self, ControlError> {
         let n = model.nv();
         regularization.validate()?;
@@ -133,10 +138,11 @@ impl TaskStack {
         Ok(TaskStack {
             data: Data::new(&model),
             resolution: PriorityResolution::new(n, max_m),
-            mass_factor: SpdFactor::new(n),
             mass: DMatrix::zeros(n, n),
+            inertia: RegularizedInertia::new(n),
             qddot: DVector::zeros(n),
             scratch: DVector::zeros(n),
+            tau: DVector::zeros(n),
             resolutions: vec![TaskResolution::default(); tasks.len()],
             inertia_ridge: 0.0,
             model,
@@ -178,12 +184,14 @@ impl TaskStack {
         self.qddot.as_slice()
     }
 
-    /// The ridge `λ_M` on `M` in the last step (torque level; 0 for a well-conditioned `M`).
+    /// `λ_M`, the largest eigenvalue raise of the spectral floor on `M` in the last step (torque level; 0 for a
+    /// well-conditioned `M`).
     pub fn inertia_ridge(&self) -> f64 {
         self.inertia_ridge
     }
 
-    /// Computes the joint torques `tau` (n) for one sampling instant.
+    /// Computes the joint torques `tau` (n) for one sampling instant; `tau` is written only when the step
+    /// succeeds (see [`crate::TaskController::step`] for what to apply after an error).
     pub fn step(&mut self, input: &StackInput<'_>, tau: &mut [f64]) -> Result<(), ControlError> {
         let n = self.model.nv();
         check_vector("q", input.q, n)?;
@@ -201,7 +209,7 @@ impl TaskStack {
             })?;
         }
         let reg = &self.regularization;
-        let schedule = match self.level {
+        let (threshold, max_ridge) = match self.level {
             StackLevel::Acceleration => {
                 self.resolution.begin_euclidean();
                 self.inertia_ridge = 0.0;
@@ -212,19 +220,9 @@ impl TaskStack {
                 (reg.dls_sigma.powi(2), reg.dls_lambda.powi(2))
             }
             StackLevel::Torque => {
-                let mass = crba(&self.model, &mut self.data, input.q)?;
-                self.inertia_ridge = self.mass_factor.factor_regularized(
-                    mass,
-                    Estimate::SmallestPivot,
-                    reg.inertia_threshold,
-                    reg.inertia_ridge,
-                    "M",
-                )?;
-                self.mass.copy_from(mass);
-                for i in 0..n {
-                    self.mass[(i, i)] += self.inertia_ridge;
-                }
-                self.resolution.begin_weighted(&self.mass);
+                self.mass.copy_from(crba(&self.model, &mut self.data, input.q)?);
+                self.inertia_ridge = self.inertia.factor(&self.mass, reg)?;
+                self.resolution.begin_weighted(self.inertia.matrix(&self.mass));
                 self.qddot.fill(0.0);
                 if let Some(tau0) = input.preference {
                     // q̈₀ = M⁻¹ (τ₀ - C - g) = Z₀ Z₀ᵀ (τ₀ - C - g)
@@ -240,20 +238,33 @@ impl TaskStack {
                 (reg.task_inertia_threshold, reg.task_inertia_ridge)
             }
         };
+        let mu = self.inertia.mean();
         for (k, slot) in self.slots.iter().enumerate() {
             let (jac, b) = match input.references[k] {
                 TaskReference::User { jac, .. } => (jac, &slot.b),
                 _ => (&slot.jac, &slot.b),
             };
-            let weight = match (&self.tasks[k], self.level) {
-                (StackTask::Posture { .. }, StackLevel::Torque) => TaskWeight::Matrix(&self.mass),
-                _ => TaskWeight::Identity,
+            let (weight, scale) = match (&self.tasks[k], self.level) {
+                (StackTask::Posture { .. }, StackLevel::Torque) => (TaskWeight::Matrix(self.inertia.matrix(&self.mass)), 1.0),
+                (task, level) => {
+                    let size = match task {
+                        StackTask::Pose { .. } => position_row_mean(jac),
+                        _ => jac.iter().map(|x| x * x).sum::<f64>() / jac.nrows() as f64,
+                    };
+                    let torque = level == StackLevel::Torque && mu > 0.0;
+                    (TaskWeight::Identity, if torque { size / mu } else { size })
+                }
             };
+            let schedule = (threshold * scale, max_ridge * scale);
             self.resolutions[k] = self.resolution.add_task(jac, b.as_slice(), weight, schedule, self.qddot.as_mut_slice());
         }
         // τ = M q̈ + C + g
-        tau.copy_from_slice(rnea(&self.model, &mut self.data, input.q, input.qdot, self.qddot.as_slice())?.as_slice());
-        check_torque(tau)
+        self.tau.copy_from(rnea(&self.model, &mut self.data, input.q, input.qdot, self.qddot.as_slice())?);
+        if let Some(index) = self.tau.iter().position(|t| !t.is_finite()) {
+            return Err(ControlError::NonFinite { what: "tau", index, value: self.tau[index] });
+        }
+        tau.copy_from_slice(self.tau.as_slice());
+        Ok(())
     }
 
     /// Task `index`'s `J`, `J̇ q̇`, error and `b = ẍ_r - J̇ q̇`, after the forward kinematics of `q`.

@@ -1,7 +1,8 @@
 //! The eigendecomposition `G = V Λ Vᵀ` of a small symmetric matrix by cyclic Jacobi rotations (Golub & Van Loan,
-//! Matrix Computations, 4th ed., Sec. 8.5), in preallocated storage: the rank-revealing step of the task
-//! stack, where `G = (J Z)ᵀ (J Z)` is at most 7 x 7 and its structural zero eigenvalues must come out as zeros
-//! (to round-off) so that the null space handed to the lower tasks is exact.
+//! Matrix Computations, 4th ed., Sec. 8.5), in preallocated storage, accurate to round-off in every eigenvalue.
+//! Two users: the rank-revealing step of the task stack, where `G = (J Z)ᵀ (J Z)` is at most 7 x 7 and its
+//! structural zero eigenvalues must come out as zeros (to round-off) so that the null space handed to the lower
+//! tasks is exact, and the spectral floor of the inertia matrix ([`crate::SpectralFloor`]).
 
 use nalgebra::{DMatrix, DVector};
 

@@ -8,7 +8,7 @@
 //! ```
 //!
 //! stacked body after body (columns `10 j .. 10 j + 10`). [`regressor_with_friction`] appends, per joint, a
-//! viscous column `q̇_i` (columns `10 n + i`) and a Coulomb column `sign(q̇_i)` (columns `11 n + i`), so that
+//! viscous column `q̇_i` (columns `10 n + i`) and a Coulomb column `tanh(q̇_i / w)` (columns `11 n + i`), so that
 //! `τ = Y π` with `π = (π_0, ..., π_{n-1}, b_0, ..., b_{n-1}, f_0, ..., f_{n-1})`.
 //!
 //! The pass is RNEA's (Featherstone Table 5.1) with the body force split into parameter columns: the body
@@ -70,21 +70,34 @@ pub fn regressor(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64]
 }
 
 /// Fills `y` (n x 12 n, preallocated) with the regressor of the rigid bodies followed by the friction columns:
-/// viscous `q̇_i` at column `10 n + i` and Coulomb `sign(q̇_i)` at column `11 n + i` (0 at `q̇_i = 0`).
+/// viscous `q̇_i` at column `10 n + i` and Coulomb `tanh(q̇_i / w)` at column `11 n + i`, the smooth sign of
+/// width `coulomb_width` = `w` (rad/s) that a simulated plant applies; `w ≤ 0` gives `sign(q̇_i)` (0 at
+/// `q̇_i = 0`). A regressor whose Coulomb basis differs from the plant's misfits every sample near zero
+/// velocity.
 pub fn regressor_with_friction(
     model: &Model,
     data: &mut Data,
     q: &[f64],
     v: &[f64],
     a: &[f64],
+    coulomb_width: f64,
     y: &mut DMatrix<f64>,
 ) -> Result<()> {
+    check_vector("coulomb_width", &[coulomb_width], 1)?;
     let n = model.nv();
     check_shape(y, n, (PARAMETERS_PER_BODY + 2) * n)?;
     rigid_body_columns(model, data, q, v, a, y)?;
     for i in 0..n {
         y[(i, 10 * n + i)] = v[i];
-        y[(i, 11 * n + i)] = if v[i] > 0.0 { 1.0 } else if v[i] < 0.0 { -1.0 } else { 0.0 };
+        y[(i, 11 * n + i)] = if coulomb_width > 0.0 {
+            (v[i] / coulomb_width).tanh()
+        } else if v[i] > 0.0 {
+            1.0
+        } else if v[i] < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
     }
     Ok(())
 }
@@ -183,13 +196,19 @@ mod tests {
         let mut y = DMatrix::zeros(n, 12 * n);
         let q = vec![0.1; n];
         let v: Vec<f64> = (0..n).map(|i| i as f64 - 3.0).collect();
-        regressor_with_friction(&model, &mut data, &q, &v, &vec![0.0; n], &mut y).unwrap();
+        regressor_with_friction(&model, &mut data, &q, &v, &vec![0.0; n], 0.0, &mut y).unwrap();
         for i in 0..n {
             assert_eq!(y[(i, 10 * n + i)], v[i]);
             assert_eq!(y[(i, 11 * n + i)], v[i].signum() * (v[i] != 0.0) as u8 as f64);
         }
+        // the plant's smooth sign tanh(v / w)
+        regressor_with_friction(&model, &mut data, &q, &v, &vec![0.0; n], 0.5, &mut y).unwrap();
+        for i in 0..n {
+            assert_eq!(y[(i, 11 * n + i)], (v[i] / 0.5).tanh());
+        }
         let mut wrong = DMatrix::zeros(n, 10 * n);
-        assert!(regressor_with_friction(&model, &mut data, &q, &v, &q, &mut wrong).is_err());
+        assert!(regressor_with_friction(&model, &mut data, &q, &v, &q, 0.0, &mut wrong).is_err());
+        assert!(regressor_with_friction(&model, &mut data, &q, &v, &q, f64::NAN, &mut y).is_err());
     }
 
     #[test]

@@ -22,10 +22,46 @@ use crate::robot::{Robot, RobotDescription};
 use crate::sensor::Sensors;
 use crate::trajectory::{Trajectory, TrajectoryConfig};
 
-/// A task error beyond this (m) counts as divergence: the arm has left the task.
-pub const DIVERGENCE_ERROR: f64 = 0.5;
-/// A joint speed beyond this (rad/s) counts as divergence.
+/// A task error beyond this multiple of the trajectory's size ([`TrajectoryConfig::size`], at least
+/// [`DIVERGENCE_MIN_SIZE`] of the arm's reach) counts as divergence: the arm has left the task. 2.5 x the
+/// default 0.2 m figure-8 is the 0.5 m this criterion was before it followed the trajectory.
+pub const DIVERGENCE_ERROR_FACTOR: f64 = 2.5;
+/// The smallest trajectory size the task-error limit assumes, as a fraction of the arm's reach
+/// ([`Robot::reach`]), so that a hold or a millimetre move does not diverge at once.
+pub const DIVERGENCE_MIN_SIZE: f64 = 0.1;
+/// A joint speed beyond this multiple of the joint's URDF velocity limit counts as divergence (10 x the default
+/// arm's 3-5 rad/s is about the 50 rad/s this criterion was before it followed the URDF).
+pub const DIVERGENCE_SPEED_FACTOR: f64 = 10.0;
+/// The divergence speed (rad/s or m/s) of a joint whose URDF gives no velocity limit.
 pub const DIVERGENCE_SPEED: f64 = 50.0;
+
+/// The limits beyond which a run counts as diverged, relative to the trajectory and the robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DivergenceLimits {
+    /// Task error (m): [`DIVERGENCE_ERROR_FACTOR`] x the trajectory's size (at least [`DIVERGENCE_MIN_SIZE`] x
+    /// the reach).
+    pub task_error: f64,
+    /// Per joint speed (rad/s or m/s): [`DIVERGENCE_SPEED_FACTOR`] x the URDF velocity limit, or
+    /// [`DIVERGENCE_SPEED`] where the URDF gives none.
+    pub joint_speed: Vec<f64>,
+}
+
+impl DivergenceLimits {
+    /// The limits of `trajectory` on `robot`.
+    pub fn new(robot: &Robot, trajectory: &TrajectoryConfig) -> Result<Self, SimError> {
+        let (_, reach) = robot.reach()?;
+        let joint_speed = robot
+            .model
+            .joints()
+            .iter()
+            .map(|j| {
+                let v = j.limits.velocity;
+                if v.is_finite() && v > 0.0 { DIVERGENCE_SPEED_FACTOR * v } else { DIVERGENCE_SPEED }
+            })
+            .collect();
+        Ok(DivergenceLimits { task_error: DIVERGENCE_ERROR_FACTOR * trajectory.size().max(DIVERGENCE_MIN_SIZE * reach), joint_speed })
+    }
+}
 
 /// Everything that defines a run. Saved with every result, so a result file says what produced it, and reruns
 /// it: [`Robot::from_description`] rebuilds the robot from `robot`.
@@ -72,8 +108,8 @@ pub struct RunResult {
 /// Runs one experiment on `robot`, which `config.robot` must describe (the same URDF hash, task frame and
 /// offset, rest posture); with `mcap`, also writes a log there (complete even if the run diverges).
 ///
-/// A divergence (non-finite state, task error above [`DIVERGENCE_ERROR`], joint speed above
-/// [`DIVERGENCE_SPEED`], a controller that cannot produce a torque) ends the run early and is reported in the
+/// A divergence (non-finite state, task error or joint speed beyond the [`DivergenceLimits`] of the trajectory
+/// and the robot, a controller that cannot produce a torque) ends the run early and is reported in the
 /// metrics with its time; it is not an error. Errors are for configurations that cannot run at all.
 pub fn run_experiment(robot: &Robot, config: &ExperimentConfig, mcap: Option<PathBuf>) -> Result<RunResult, SimError> {
     config.condition.validate()?;
@@ -105,6 +141,7 @@ pub(crate) fn run_with_controller_model(
     let hold = gravity(&robot.model, &mut truth, &robot.rest)?.as_slice().to_vec();
     plant.reset(&robot.rest, &vec![0.0; n], &hold)?;
     let start = task_position(&robot.model, &mut truth, &robot.rest, frame, &offset)?;
+    let limits = DivergenceLimits::new(robot, &config.trajectory)?;
     let trajectory = Trajectory::new(config.trajectory.clone(), start)?;
     check_reach(robot, &trajectory)?;
     let mut sensors = Sensors::new(config.condition.sensors.clone(), n, sensor_seed(config.seed))?;
@@ -158,12 +195,18 @@ pub(crate) fn run_with_controller_model(
             let sample = LogSample { t, q: plant.q(), v: plant.v(), tau_cmd: &tau_cmd, tau: plant.applied_torque(), x_d: &reference.x, x: &x };
             log.write_sample(&sample, &frame_names, &frame_placements)?;
         }
-        if e.norm() > DIVERGENCE_ERROR {
-            diverged = Some((t, format!("task error {:.3} m exceeds {DIVERGENCE_ERROR} m", e.norm())));
+        if e.norm() > limits.task_error {
+            let why = format!("task error {:.3} m exceeds {:.3} m ({DIVERGENCE_ERROR_FACTOR} x the trajectory's size)", e.norm(), limits.task_error);
+            diverged = Some((t, why));
             break;
         }
-        if let Some(i) = plant.v().iter().position(|v| v.abs() > DIVERGENCE_SPEED) {
-            diverged = Some((t, format!("joint {i} speed {:.1} rad/s exceeds {DIVERGENCE_SPEED} rad/s", plant.v()[i])));
+        if let Some(i) = plant.v().iter().zip(&limits.joint_speed).position(|(v, limit)| v.abs() > *limit) {
+            let why = format!(
+                "joint {i} speed {:.1} rad/s exceeds {:.1} rad/s ({DIVERGENCE_SPEED_FACTOR} x the URDF velocity limit, or {DIVERGENCE_SPEED} without one)",
+                plant.v()[i],
+                limits.joint_speed[i]
+            );
+            diverged = Some((t, why));
             break;
         }
         if k == steps {

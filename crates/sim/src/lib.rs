@@ -57,7 +57,10 @@ pub mod trajectory;
 pub use condition::{Condition, ControllerModel, Engine};
 pub use contact::{ContactMetrics, Obstacle, Push};
 pub use error::SimError;
-pub use experiment::{run_experiment, ExperimentConfig, RunResult};
+pub use experiment::{
+    run_experiment, DivergenceLimits, ExperimentConfig, RunResult, DIVERGENCE_ERROR_FACTOR, DIVERGENCE_MIN_SIZE, DIVERGENCE_SPEED,
+    DIVERGENCE_SPEED_FACTOR,
+};
 pub use limits::{LimitExcess, LimitMetrics};
 pub use metrics::{Metrics, TimeSeries};
 pub use model_error::perturb_model;

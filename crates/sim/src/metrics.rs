@@ -57,8 +57,12 @@ pub struct Metrics {
     /// Largest `|e|` in the window (m).
     pub max_error: Option<f64>,
     /// Null-space drift: `|q(t_end) - q(t_start)|` over the window (rad). The task is periodic and the window
-    /// is whole cycles, so a posture that settles into the same motion every cycle gives 0.
+    /// is whole cycles, so a posture that settles into the same motion every cycle gives 0, and so does one that
+    /// stays pinned away from rest (at a joint limit): see `posture_error`.
     pub null_space_drift: Option<f64>,
+    /// RMS over the window of the posture error `|q - q_rest|` (rad), the distance the posture cost (9) penalises.
+    #[serde(default)]
+    pub posture_error: Option<f64>,
     /// RMS of the commanded torque over the window and the joints (N m).
     pub torque_rms: Option<f64>,
     /// The chatter of the command: per joint, the RMS over the window of `τ_cmd` after a
@@ -77,6 +81,21 @@ pub struct Metrics {
 }
 
 impl Metrics {
+    /// The metrics of a run that has none (diverged, or no sample in the window).
+    fn undefined(diverged_at: Option<f64>, divergence: Option<String>) -> Metrics {
+        Metrics {
+            rms_error: None,
+            max_error: None,
+            null_space_drift: None,
+            posture_error: None,
+            torque_rms: None,
+            high_frequency_effort: None,
+            diverged_at,
+            divergence,
+            limits: LimitMetrics::default(),
+        }
+    }
+
     /// The metrics of `series` over `[t_start, t_end]`; `diverged` is `(time, reason)` if the run stopped early.
     /// The limit metrics need the robot: [`LimitMetrics::compute`] fills them in.
     pub fn compute(series: &TimeSeries, window: (f64, f64), diverged: Option<(f64, String)>) -> Metrics {
@@ -85,12 +104,12 @@ impl Metrics {
             None => (None, None),
         };
         if diverged_at.is_some() {
-            return Metrics { rms_error: None, max_error: None, null_space_drift: None, torque_rms: None, high_frequency_effort: None, diverged_at, divergence, limits: LimitMetrics::default() };
+            return Metrics::undefined(diverged_at, divergence);
         }
         let tol = 1e-9;
         let rows: Vec<usize> = (0..series.len()).filter(|&k| series.t[k] >= window.0 - tol && series.t[k] <= window.1 + tol).collect();
         let (Some(&first), Some(&last)) = (rows.first(), rows.last()) else {
-            return Metrics { rms_error: None, max_error: None, null_space_drift: None, torque_rms: None, high_frequency_effort: None, diverged_at, divergence, limits: LimitMetrics::default() };
+            return Metrics::undefined(diverged_at, divergence);
         };
         let err = |k: usize| {
             let e = &series.e[3 * k..3 * k + 3];
@@ -101,6 +120,7 @@ impl Metrics {
         let max = rows.iter().map(|&k| err(k)).fold(0.0, f64::max);
         let n = series.joints;
         let drift = (0..n).map(|i| (series.q[last * n + i] - series.q[first * n + i]).powi(2)).sum::<f64>().sqrt();
+        let posture = (rows.iter().map(|&k| series.posture_error[k].powi(2)).sum::<f64>() / count).sqrt();
         let torque = (rows.iter().map(|&k| series.tau_cmd[k * n..(k + 1) * n].iter().map(|t| t * t).sum::<f64>()).sum::<f64>()
             / (count * n as f64))
             .sqrt();
@@ -108,6 +128,7 @@ impl Metrics {
             rms_error: Some(rms),
             max_error: Some(max),
             null_space_drift: Some(drift),
+            posture_error: Some(posture),
             torque_rms: Some(torque),
             high_frequency_effort: None,
             diverged_at,

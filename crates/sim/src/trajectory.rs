@@ -85,6 +85,16 @@ impl TrajectoryConfig {
         TrajectoryConfig::Figure8 { half_width: 0.1, half_height: 0.05, period, cycles: 2, plane: Plane::default() }
     }
 
+    /// The size of the reference's path (m): the larger side of the figure-8 (`2 max(a, b)`), the circle's
+    /// diameter, the minimum-jerk move's length.
+    pub fn size(&self) -> f64 {
+        match self {
+            TrajectoryConfig::Figure8 { half_width, half_height, .. } => 2.0 * half_width.max(*half_height),
+            TrajectoryConfig::Circle { radius, .. } => 2.0 * radius,
+            TrajectoryConfig::MinimumJerk { displacement, .. } => Vector3::from(*displacement).norm(),
+        }
+    }
+
     /// Checks sizes and times.
     pub fn validate(&self) -> Result<(), SimError> {
         let positive = |what: &str, v: f64| {

@@ -1,8 +1,9 @@
 //! Whole runs: tracking under `ideal`, determinism, divergence reporting, the table and MCAP logs.
 
 use taskspace_controllers::{Gains, Law};
-use taskspace_sim::{RobotDescription, 
-    run_experiment, run_table, Condition, ControllerModel, ExperimentConfig, Robot, TrajectoryConfig, VisionConfig,
+use taskspace_sim::{
+    run_experiment, run_table, Condition, ControllerModel, DivergenceLimits, ExperimentConfig, Robot, RobotDescription, TrajectoryConfig,
+    VisionConfig, DIVERGENCE_SPEED_FACTOR,
 };
 
 fn config(law: Law, period: f64, condition: Condition) -> ExperimentConfig {
@@ -197,4 +198,50 @@ fn bad_configurations_are_clear_errors() {
     c.trajectory = TrajectoryConfig::figure8(-1.0);
     assert!(run_experiment(&robot, &c, None).unwrap_err().to_string().contains("period"));
     assert!(Condition::preset("wet").unwrap_err().to_string().contains("ideal, hydraulic"));
+}
+
+#[test]
+fn divergence_limits_follow_the_trajectory_and_the_urdf() {
+    // The default figure-8 (0.2 m) keeps the 0.5 m of the absolute criterion; twice its size, twice the limit;
+    // a hold has no size, and the floor of a tenth of the reach applies. Speeds: 10 x the URDF's limits.
+    let robot = Robot::default_arm();
+    let limits = DivergenceLimits::new(&robot, &TrajectoryConfig::figure8(2.0)).unwrap();
+    assert!((limits.task_error - 0.5).abs() < 1e-12, "{limits:?}");
+    let twice = TrajectoryConfig::Figure8 { half_width: 0.2, half_height: 0.1, period: 4.0, cycles: 2, plane: Default::default() };
+    assert!((DivergenceLimits::new(&robot, &twice).unwrap().task_error - 1.0).abs() < 1e-12);
+    let hold = TrajectoryConfig::MinimumJerk { displacement: [0.0; 3], duration: 1.0 };
+    let floor = DivergenceLimits::new(&robot, &hold).unwrap().task_error;
+    assert!(floor > 2.5 * 0.1 * 0.3 && floor < 2.5 * 0.1 * 1.5, "a tenth of a 0.3-1.5 m reach: {floor}");
+    for (limit, joint) in limits.joint_speed.iter().zip(robot.model.joints()) {
+        assert_eq!(*limit, DIVERGENCE_SPEED_FACTOR * joint.limits.velocity, "{}", joint.name);
+    }
+    let panda = Robot::bundled("panda").unwrap();
+    let speeds = DivergenceLimits::new(&panda, &TrajectoryConfig::figure8(2.0)).unwrap().joint_speed;
+    assert!((speeds[0] - 21.75).abs() < 1e-9 && (speeds[6] - 26.1).abs() < 1e-9, "{speeds:?}");
+}
+
+#[test]
+fn a_divergence_names_the_relative_limit_it_crossed() {
+    let robot = Robot::default_arm();
+    let mut c = config(Law::Khatib, 2.0, Condition::hydraulic());
+    c.gains = Gains::default().with_task_stiffness(4.0e5);
+    let m = run_experiment(&robot, &c, None).unwrap().metrics;
+    let why = m.divergence.expect("diverges");
+    assert!(!why.contains("exceeds") || why.contains("x the trajectory's size") || why.contains("x the URDF velocity limit"), "{why}");
+}
+
+#[test]
+fn the_posture_error_shows_what_the_drift_cannot() {
+    // On the figure-8 the posture settles into the same motion every cycle, so the drift between the window's
+    // ends is nearly 0 although the arm is far from its rest posture: the posture error (RMS of |q - q_rest|
+    // over the window) says how far.
+    let robot = Robot::default_arm();
+    let r = run_experiment(&robot, &config(Law::Khatib, 2.0, Condition::ideal()), None).unwrap();
+    let m = &r.metrics;
+    let window = taskspace_sim::Trajectory::new(r.config.trajectory.clone(), nalgebra::Vector3::zeros()).unwrap().measurement_window();
+    let rows: Vec<f64> =
+        (0..r.series.len()).filter(|&k| r.series.t[k] >= window.0 - 1e-9 && r.series.t[k] <= window.1 + 1e-9).map(|k| r.series.posture_error[k]).collect();
+    let rms = (rows.iter().map(|x| x * x).sum::<f64>() / rows.len() as f64).sqrt();
+    assert!((m.posture_error.unwrap() - rms).abs() < 1e-12, "{m:?} vs {rms}");
+    assert!(m.posture_error.unwrap() > 0.1 && m.posture_error.unwrap() > 10.0 * m.null_space_drift.unwrap(), "{m:?}");
 }

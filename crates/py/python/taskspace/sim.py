@@ -199,7 +199,8 @@ class Metrics:
     rms_error: Optional[float]
     #: Largest ``|e|`` in the window (m).
     max_error: Optional[float]
-    #: ``|q(t_end) - q(t_start)|`` over the window (rad).
+    #: ``|q(t_end) - q(t_start)|`` over the window (rad); 0 also for a posture pinned away from rest (see
+    #: ``posture_error``).
     null_space_drift: Optional[float]
     #: RMS of the commanded torque over the window and the joints (N m).
     torque_rms: Optional[float]
@@ -207,6 +208,8 @@ class Metrics:
     diverged_at: Optional[float]
     #: Why it diverged.
     divergence: Optional[str]
+    #: RMS of the posture error ``|q - q_rest|`` over the window (rad).
+    posture_error: Optional[float] = None
     #: The chatter of the command: the largest over the joints of the RMS of ``tau_cmd`` above 20 Hz relative to
     #: the joint's effort limit (``taskspace_sim::metrics::high_frequency_effort``); ``None`` if diverged.
     high_frequency_effort: Optional[float] = None

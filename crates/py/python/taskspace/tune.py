@@ -7,7 +7,8 @@ experimenter tunes a law on a real arm until it is as good as it gets without go
 
 - **score**: the median over the training seeds of the mean, over the figure-8's speeds (default the paper's
   8, 4 and 2 s per cycle), of the RMS task error (m); a diverged run counts as
-  :data:`DIVERGED_ERROR` (0.5 m, where a run is stopped as diverged), so that the optimiser sees a number;
+  :data:`DIVERGED_ERROR` (0.5 m, where a run on the default 0.2 m figure-8 is stopped as diverged), so that the
+  optimiser sees a number;
 - **no divergence**: no training run diverges (any seed, any speed);
 - **gain margin**: the same runs with every feedback gain of the law multiplied by :data:`GAIN_MARGIN` (1.5:
   ``K_p``, ``K_d``, ``K_qd``, ``K_qp``, ``K_N``, ``α``) do not diverge either;
@@ -65,7 +66,8 @@ __all__ = [
     "tune",
 ]
 
-#: The task error a diverged run counts with in the score (m): the divergence threshold of the simulator.
+#: The task error a diverged run counts with in the score (m): the simulator's divergence threshold on the default
+#: 0.2 m figure-8 (2.5 x the trajectory's size, ``taskspace_sim::DIVERGENCE_ERROR_FACTOR``).
 DIVERGED_ERROR = 0.5
 #: Every feedback gain is multiplied by this in the gain-margin runs.
 GAIN_MARGIN = 1.5

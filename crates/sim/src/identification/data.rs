@@ -107,6 +107,9 @@ pub struct Dataset {
     pub a: Vec<f64>,
     /// Measured joint torques.
     pub tau: Vec<f64>,
+    /// The width `v_s` (rad/s) of the plant's smooth Coulomb sign `tanh(q̇ / v_s)`: the regressor fits this data
+    /// with the same basis (0: `sign(q̇)`).
+    pub coulomb_width: f64,
 }
 
 impl Dataset {
@@ -151,7 +154,7 @@ pub fn collect(
     trajectory.sample(0.0, &mut qd, &mut vd, &mut ad);
     let hold = rnea(nominal, &mut work, &qd, &vd, &ad)?.as_slice().to_vec();
     plant.reset(&qd, &vd, &hold)?;
-    let mut raw = Dataset { joints: n, ..Dataset::default() };
+    let mut raw = Dataset { joints: n, coulomb_width: config.plant.coulomb_smoothing, ..Dataset::default() };
     let mut reference = vec![0.0; n];
     let mut tau_cmd = vec![0.0; n];
     for k in 0..=steps {
@@ -201,7 +204,7 @@ pub fn process(raw: Dataset, config: &DataConfig) -> Dataset {
     let (q, v, tau) = (filtered(&raw.q), filtered(&raw.v), filtered(&raw.tau));
     let dt = 1.0 / config.control_rate_hz;
     let skip = ((config.trim / dt).round() as usize).max(1);
-    let mut out = Dataset { joints: n, ..Dataset::default() };
+    let mut out = Dataset { joints: n, coulomb_width: raw.coulomb_width, ..Dataset::default() };
     for k in skip..len.saturating_sub(skip) {
         out.t.push(raw.t[k]);
         out.q.extend_from_slice(&q[k * n..(k + 1) * n]);
@@ -268,6 +271,7 @@ mod tests {
             a: vec![0.0; t.len()],
             tau: t.iter().map(|t| (w * t).sin()).collect(),
             t,
+            coulomb_width: 0.05,
         };
         let out = process(raw, &DataConfig::default());
         assert_eq!(out.len(), 2000 - 2 * 250);

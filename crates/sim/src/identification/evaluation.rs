@@ -129,7 +129,7 @@ pub fn evaluate(
     let mut sq = vec![0.0; n];
     for k in 0..held_out.len() {
         let (q, v, a, tau) = held_out.sample(k);
-        regressor_with_friction(structure, &mut work, q, v, a, &mut y)?;
+        regressor_with_friction(structure, &mut work, q, v, a, held_out.coulomb_width, &mut y)?;
         let predicted = &y * &pi;
         for i in 0..n {
             sq[i] += (tau[i] - predicted[i]).powi(2);

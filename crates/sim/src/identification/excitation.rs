@@ -130,11 +130,13 @@ pub struct Excitation {
 }
 
 /// Draws `config.candidates` trajectories for `nominal` (limits from its URDF, torques from its inertias) and
-/// keeps the two best conditioned ones for the base parameters `base`.
+/// keeps the two best conditioned ones for the base parameters `base`, with the Coulomb basis
+/// `tanh(q̇ / coulomb_width)` of the plant the data will come from.
 pub fn design_excitation(
     nominal: &Model,
     base: &BaseParameters,
     config: &ExcitationConfig,
+    coulomb_width: f64,
     seed: u64,
 ) -> Result<Excitation, SimError> {
     config.validate()?;
@@ -142,7 +144,7 @@ pub fn design_excitation(
     let mut scored = Vec::with_capacity(config.candidates);
     for _ in 0..config.candidates {
         let candidate = fit_to_limits(nominal, random_candidate(nominal.nv(), config, &mut rng), config)?;
-        let cond = condition_number(nominal, base, &candidate, config.samples)?;
+        let cond = condition_number(nominal, base, &candidate, config.samples, coulomb_width)?;
         scored.push((cond, candidate));
     }
     let conds: Vec<f64> = scored.iter().map(|(c, _)| *c).collect();
@@ -212,8 +214,15 @@ fn fit_to_limits(model: &Model, mut traj: FourierTrajectory, config: &Excitation
     Ok(traj)
 }
 
-/// `σ_max / σ_min` of the noise-free base regressor stacked over `samples` points of one period.
-pub fn condition_number(model: &Model, base: &BaseParameters, traj: &FourierTrajectory, samples: usize) -> Result<f64, SimError> {
+/// `σ_max / σ_min` of the noise-free base regressor (Coulomb basis `tanh(q̇ / coulomb_width)`) stacked over
+/// `samples` points of one period.
+pub fn condition_number(
+    model: &Model,
+    base: &BaseParameters,
+    traj: &FourierTrajectory,
+    samples: usize,
+    coulomb_width: f64,
+) -> Result<f64, SimError> {
     let n = model.nv();
     let cols = base.independent.len();
     let mut w = DMatrix::zeros(samples * n, cols);
@@ -222,7 +231,7 @@ pub fn condition_number(model: &Model, base: &BaseParameters, traj: &FourierTraj
     let (mut q, mut v, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     for k in 0..samples {
         traj.sample(traj.period() * k as f64 / samples as f64, &mut q, &mut v, &mut a);
-        regressor_with_friction(model, &mut data, &q, &v, &a, &mut y)?;
+        regressor_with_friction(model, &mut data, &q, &v, &a, coulomb_width, &mut y)?;
         for (c, &j) in base.independent.iter().enumerate() {
             for i in 0..n {
                 w[(k * n + i, c)] = y[(i, j)];

@@ -68,7 +68,8 @@ impl BaseParameters {
                 .collect();
             let v: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
             let a: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
-            regressor_with_friction(model, &mut data, &q, &v, &a, &mut y)?;
+            // the structure, not the fit: any Coulomb basis gives the same independent columns
+            regressor_with_friction(model, &mut data, &q, &v, &a, 0.0, &mut y)?;
             w.view_mut((k * n, 0), (n, columns)).copy_from(&y);
         }
         let qr = w.col_piv_qr();
@@ -138,7 +139,8 @@ pub struct NormalEquations {
 }
 
 impl NormalEquations {
-    /// Accumulates the regressor of every sample of `data` (filtered q, q̇, q̈; measured τ).
+    /// Accumulates the regressor of every sample of `data` (filtered q, q̇, q̈; measured τ), with the Coulomb basis
+    /// of the plant that produced it ([`Dataset::coulomb_width`]).
     pub fn from_dataset(model: &Model, data: &Dataset) -> Result<Self, SimError> {
         let n = model.nv();
         let p = 12 * n;
@@ -149,7 +151,7 @@ impl NormalEquations {
         let mut tau_squared = 0.0;
         for k in 0..data.len() {
             let (q, v, a, tau) = data.sample(k);
-            regressor_with_friction(model, &mut work, q, v, a, &mut y)?;
+            regressor_with_friction(model, &mut work, q, v, a, data.coulomb_width, &mut y)?;
             // WᵀW += Yᵀ Y ;  Wᵀτ += Yᵀ τ
             gram.gemm_tr(1.0, &y, &y, 1.0);
             let tau = nalgebra::DVectorView::from_slice(tau, n);
@@ -214,7 +216,7 @@ mod tests {
         for _ in 0..10 {
             let mut r = || (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect::<Vec<f64>>();
             let (q, v, a) = (r(), r(), r());
-            regressor_with_friction(&model, &mut data, &q, &v, &a, &mut y).unwrap();
+            regressor_with_friction(&model, &mut data, &q, &v, &a, 0.05, &mut y).unwrap();
             let t0 = &y * DVector::from_vec(full.clone());
             let t1 = &y * DVector::from_vec(rebuilt.clone());
             assert!((t0 - t1).amax() < 1e-9);

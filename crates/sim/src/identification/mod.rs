@@ -156,7 +156,7 @@ pub fn identify(truth: &Model, config: &IdentificationConfig) -> Result<Identifi
     let mut nominal_parameters = model_parameters(&nominal_model);
     nominal_parameters.extend(std::iter::repeat(0.0).take(2 * n));
     let base = BaseParameters::find(truth, seed)?;
-    let excitation = design_excitation(&nominal_model, &base, &config.excitation, seed)?;
+    let excitation = design_excitation(&nominal_model, &base, &config.excitation, config.data.plant.coulomb_smoothing, seed)?;
     let training = collect(truth, &nominal_model, &excitation.trajectory, &config.data, seed)?;
     let held_out = collect(truth, &nominal_model, &excitation.validation, &config.data, seed.wrapping_add(1))?;
     let normal = NormalEquations::from_dataset(truth, &training)?;
@@ -183,6 +183,7 @@ mod tests {
     use super::*;
     use crate::condition::{Condition, ControllerModel};
     use crate::robot::Robot;
+    use nalgebra::DVector;
 
     /// A shorter identification for tests (10 s of data, 4 candidates).
     fn quick() -> IdentificationConfig {
@@ -245,7 +246,7 @@ mod tests {
 
     #[test]
     fn least_squares_recovers_the_base_parameters_from_clean_data() {
-        // No noise and no friction: only filtering and differentiation errors remain (measured: 3.8 %).
+        // No noise and no friction: only filtering and differentiation errors remain (measured: 4.4 %).
         let truth = Robot::default_arm().model;
         let mut config = quick();
         config.data.q_noise_std = 0.0;
@@ -256,7 +257,33 @@ mod tests {
         let truth_p = true_parameters(&truth, 0.0);
         let (bt, be) = (id.base.base_of(&truth_p), id.base.base_of(&id.least_squares.parameters));
         let err = (&be - &bt).norm() / bt.norm();
+        eprintln!("relative base parameter error without friction: {err:.4}");
         assert!(err < 0.1, "relative base parameter error {err}");
+    }
+
+    #[test]
+    fn least_squares_recovers_the_base_parameters_with_the_plants_friction() {
+        // No noise, the URDF's friction on: the regressor's Coulomb basis is the plant's tanh(q̇ / v_s), so the
+        // friction adds no misfit (with sign(q̇) the error rose from 3.9 % to 20 %).
+        let truth = Robot::default_arm().model;
+        let mut config = quick();
+        config.data.q_noise_std = 0.0;
+        config.data.v_noise_std = 0.0;
+        config.data.torque_noise_std = 0.0;
+        assert!(config.data.plant.friction_scale > 0.0 && truth.joints().iter().any(|j| j.friction > 0.0));
+        let id = identify(&truth, &config).unwrap();
+        let truth_p = true_parameters(&truth, config.data.plant.friction_scale);
+        let (bt, be) = (id.base.base_of(&truth_p), id.base.base_of(&id.least_squares.parameters));
+        let err = (&be - &bt).norm() / bt.norm();
+        eprintln!("relative base parameter error with friction: {err:.4}");
+        assert!(err < 0.06, "relative base parameter error {err}");
+        // the Coulomb coefficients themselves, together (the wrist's small ones are the least excited)
+        let n = truth.nv();
+        let coulomb = |p: &[f64]| DVector::from_column_slice(&p[11 * n..12 * n]);
+        let (f, f_hat) = (coulomb(&truth_p), coulomb(&id.least_squares.parameters));
+        let rel = (&f_hat - &f).norm() / f.norm();
+        eprintln!("relative Coulomb error: {rel:.4}");
+        assert!(rel < 0.1, "Coulomb {f_hat:?} vs {f:?}");
     }
 
     #[test]

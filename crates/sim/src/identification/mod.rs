@@ -261,29 +261,51 @@ mod tests {
         assert!(err < 0.1, "relative base parameter error {err}");
     }
 
-    #[test]
-    fn least_squares_recovers_the_base_parameters_with_the_plants_friction() {
-        // No noise, the URDF's friction on: the regressor's Coulomb basis is the plant's tanh(q̇ / v_s), so the
-        // friction adds no misfit (with sign(q̇) the error rose from 3.9 % to 20 %).
-        let truth = Robot::default_arm().model;
+    /// Least squares on clean data from `truth` with its URDF friction on: the relative error of the base
+    /// parameters and of the Coulomb coefficients together.
+    fn friction_recovery(truth: &Model) -> (f64, f64) {
         let mut config = quick();
         config.data.q_noise_std = 0.0;
         config.data.v_noise_std = 0.0;
         config.data.torque_noise_std = 0.0;
         assert!(config.data.plant.friction_scale > 0.0 && truth.joints().iter().any(|j| j.friction > 0.0));
-        let id = identify(&truth, &config).unwrap();
-        let truth_p = true_parameters(&truth, config.data.plant.friction_scale);
+        let id = identify(truth, &config).unwrap();
+        let truth_p = true_parameters(truth, config.data.plant.friction_scale);
         let (bt, be) = (id.base.base_of(&truth_p), id.base.base_of(&id.least_squares.parameters));
-        let err = (&be - &bt).norm() / bt.norm();
-        eprintln!("relative base parameter error with friction: {err:.4}");
-        assert!(err < 0.06, "relative base parameter error {err}");
-        // the Coulomb coefficients themselves, together (the wrist's small ones are the least excited)
         let n = truth.nv();
         let coulomb = |p: &[f64]| DVector::from_column_slice(&p[11 * n..12 * n]);
         let (f, f_hat) = (coulomb(&truth_p), coulomb(&id.least_squares.parameters));
-        let rel = (&f_hat - &f).norm() / f.norm();
-        eprintln!("relative Coulomb error: {rel:.4}");
-        assert!(rel < 0.1, "Coulomb {f_hat:?} vs {f:?}");
+        ((&be - &bt).norm() / bt.norm(), (&f_hat - &f).norm() / f.norm())
+    }
+
+    #[test]
+    fn least_squares_recovers_the_base_parameters_with_the_plants_friction() {
+        // No noise, the URDF's friction on: the regressor's Coulomb basis is the plant's tanh(q̇ / v_s), so the
+        // friction adds no misfit. Measured: 4.0 % base-parameter error, 4.2 % on the Coulomb coefficients (checked
+        // together: the wrist's small ones are the least excited); with a sign(q̇) basis 20 % and 31 %.
+        let (err, coulomb) = friction_recovery(&Robot::default_arm().model);
+        eprintln!("default arm: relative base parameter error with friction {err:.4}, Coulomb {coulomb:.4}");
+        assert!(err < 0.06, "relative base parameter error {err}");
+        assert!(coulomb < 0.06, "relative Coulomb error {coulomb}");
+    }
+
+    #[test]
+    fn least_squares_recovers_the_panda_with_coulomb_friction() {
+        // The Panda's URDF has no Coulomb friction (`friction="0.0"`, viscous 0.003 N m s/rad): the same recovery
+        // with 1 N m on joints 1-4 and 0.4 N m on the wrist written into it, a non-default arm with friction on.
+        // Measured: 0.63 % and 0.88 %; with a sign(q̇) basis 17 % and 26 %.
+        let text = Robot::bundled("panda").unwrap().urdf_text().to_string();
+        let pieces: Vec<&str> = text.split("friction=\"0.0\"").collect();
+        assert_eq!(pieces.len(), 8, "one friction attribute per joint");
+        let mut urdf = pieces[0].to_string();
+        for (piece, f) in pieces[1..].iter().zip([1.0, 1.0, 1.0, 1.0, 0.4, 0.4, 0.4]) {
+            urdf.push_str(&format!("friction=\"{f}\"{piece}"));
+        }
+        let truth = Model::from_urdf_str(&urdf).unwrap();
+        let (err, coulomb) = friction_recovery(&truth);
+        eprintln!("panda: relative base parameter error with friction {err:.4}, Coulomb {coulomb:.4}");
+        assert!(err < 0.02, "relative base parameter error {err}");
+        assert!(coulomb < 0.03, "relative Coulomb error {coulomb}");
     }
 
     #[test]

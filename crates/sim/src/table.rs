@@ -164,7 +164,7 @@ impl Table {
     pub fn to_csv(&self) -> String {
         let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.6e}"));
         let mut out = String::from(
-            "condition,law,paper_number,period_s,rms_error_m,max_error_m,null_space_drift_rad,torque_rms_nm,diverged_at_s,seed,\
+            "condition,law,paper_number,period_s,rms_error_m,max_error_m,null_space_drift_rad,posture_error_rad,torque_rms_nm,diverged_at_s,seed,\
              position_limit_time_s,position_limit_excess_rad,velocity_limit_time_s,velocity_limit_excess_rad_s,\
              torque_limit_time_s,torque_limit_excess_nm,robot\n",
         );
@@ -172,7 +172,7 @@ impl Table {
             let m = &e.metrics;
             let l = &m.limits;
             out += &format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 self.condition.name,
                 e.law,
                 e.law.paper_number(),
@@ -180,6 +180,7 @@ impl Table {
                 opt(m.rms_error),
                 opt(m.max_error),
                 opt(m.null_space_drift),
+                opt(m.posture_error),
                 opt(m.torque_rms),
                 opt(m.diverged_at),
                 self.seed,

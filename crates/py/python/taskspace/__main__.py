@@ -224,6 +224,7 @@ def _print_metrics(metrics) -> None:
     print(f"rms_error: {_mm(m.rms_error)}")
     print(f"max_error: {_mm(m.max_error)}")
     print(f"null_space_drift: {'-' if m.null_space_drift is None else f'{m.null_space_drift:.4f} rad'}")
+    print(f"posture_error: {'-' if m.posture_error is None else f'{m.posture_error:.4f} rad'}")
     print(f"torque_rms: {'-' if m.torque_rms is None else f'{m.torque_rms:.3f} N m'}")
     if m.diverged:
         print(f"diverged_at: {m.diverged_at:.3f} s ({m.divergence})")

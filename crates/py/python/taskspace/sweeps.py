@@ -46,6 +46,7 @@ COLUMNS = (
     "rms_error",
     "max_error",
     "null_space_drift",
+    "posture_error",
     "torque_rms",
     "high_frequency_effort",
     "diverged_at",
@@ -65,6 +66,7 @@ _FLOATS = (
     "rms_error",
     "max_error",
     "null_space_drift",
+    "posture_error",
     "torque_rms",
     "high_frequency_effort",
     "diverged_at",
@@ -143,7 +145,16 @@ def run_record(config_text: str, index: int, robot=None) -> dict:
         "seed": config["seed"],
         **{
             k: metrics.get(k)
-            for k in ("rms_error", "max_error", "null_space_drift", "torque_rms", "high_frequency_effort", "diverged_at", "divergence")
+            for k in (
+                "rms_error",
+                "max_error",
+                "null_space_drift",
+                "posture_error",
+                "torque_rms",
+                "high_frequency_effort",
+                "diverged_at",
+                "divergence",
+            )
         },
         **{
             f"{kind}_limit_{what}": metrics["limits"][kind][what]

@@ -177,7 +177,7 @@ fn the_task_gives_way_not_the_limits() {
 /// asks for more deceleration than the velocity bound allows, and the step says which joint; a joint 1 cm before
 /// its limit at its velocity limit: the bounds agree but the torque limits cannot brake that hard, and the QP
 /// is infeasible; torque limits too weak to hold the arm against gravity at its velocity limits: infeasible too.
-/// No torque any time.
+/// No torque any time, and the caller's buffer untouched.
 #[test]
 fn conflicting_limits_are_an_error_not_a_command() {
     let model = sarcos();
@@ -190,13 +190,17 @@ fn conflicting_limits_are_an_error_not_a_command() {
     q[3] = limits.upper[3] + 0.05;
     v[3] = limits.velocity[3];
     let x = kinematics(&model, &task, &q, &v).x;
-    let mut tau = vec![f64::NAN; 7];
+    // the caller's buffer keeps what it held (the law's unconstrained τ is computed first, but not written)
+    let previous = vec![7.0, -6.0, 5.0, -4.0, 3.0, -2.0, 1.0];
+    let mut tau = previous.clone();
     let zero = [0.0; 3];
     let err = c.step(&StepInput::new(&q, &v, &x, &zero, &zero, DT), &mut tau).unwrap_err().to_string();
     assert!(err.contains("joint 3") && err.contains("cannot keep its velocity and position limits"), "{err}");
+    assert_eq!(tau, previous, "the failed step wrote {tau:?}");
     q[3] = limits.upper[3] - 0.01;
     let err = c.step(&StepInput::new(&q, &v, &x, &zero, &zero, DT), &mut tau).unwrap_err();
     assert!(matches!(&err, ControlError::LimitQp { status } if status.contains("Infeasible")), "{err}");
+    assert_eq!(tau, previous, "the failed step wrote {tau:?}");
 
     let mut weak = limits.clone();
     weak.torque.iter_mut().for_each(|t| *t = 1e-3);
@@ -208,6 +212,7 @@ fn conflicting_limits_are_an_error_not_a_command() {
     let x = kinematics(&model, &task, &q, &v).x;
     let err = c.step(&StepInput::new(&q, &v, &x, &zero, &zero, DT), &mut tau).unwrap_err();
     assert!(matches!(&err, ControlError::LimitQp { status } if status.contains("Infeasible")), "{err}");
+    assert_eq!(tau, previous, "the failed step wrote {tau:?}");
 }
 
 #[test]

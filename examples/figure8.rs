@@ -44,7 +44,7 @@ struct Args {
     /// Speed: slow (8 s/cycle), medium (4 s), fast (2 s), all, or a period in seconds.
     #[arg(long, default_value = "all")]
     speed: String,
-    /// Condition preset: ideal, hydraulic, identified-ls, identified-consistent or contact.
+    /// Condition preset: ideal, hydraulic, identified-ls, identified-consistent, contact or sarcos.
     #[arg(long, default_value = "ideal")]
     condition: String,
     /// Physics engine: native (this project's ABA and RK4) or rapier (semi-implicit Euler); default: the

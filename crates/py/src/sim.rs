@@ -311,12 +311,18 @@ fn series_dict<'py>(py: Python<'py>, series: taskspace_sim::TimeSeries) -> PyRes
     d.set_item("x_d", matrix(series.x_d, 3)?)?;
     d.set_item("e", matrix(series.e, 3)?)?;
     d.set_item("posture_error", PyArray1::from_vec(py, series.posture_error))?;
+    // The hydraulic actuator's signals, (N, n); (N, 0) for the other actuators.
+    let cols = if series.spool.is_empty() { 0 } else { n };
+    d.set_item("pressure_a", matrix(series.pressure_a, cols)?)?;
+    d.set_item("pressure_b", matrix(series.pressure_b, cols)?)?;
+    d.set_item("spool", matrix(series.spool, cols)?)?;
     Ok(d)
 }
 
 /// Runs one experiment (`config` is the JSON of an `ExperimentConfig`) on `robot` with the GIL released;
 /// with `mcap`, also writes a log there. Returns `(config_json, metrics_json, series)` where `series` maps
-/// `t` (N,), `q`, `v`, `tau_cmd`, `tau` (N, n), `x`, `x_d`, `e` (N, 3) and `posture_error` (N,) to arrays.
+/// `t` (N,), `q`, `v`, `tau_cmd`, `tau` (N, n), `x`, `x_d`, `e` (N, 3), `posture_error` (N,) and the hydraulic
+/// `pressure_a`, `pressure_b`, `spool` ((N, n), or (N, 0) without the hydraulic actuator) to arrays.
 #[pyfunction]
 #[pyo3(signature = (robot, config, mcap = None))]
 pub fn run_experiment<'py>(

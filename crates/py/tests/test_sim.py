@@ -167,3 +167,16 @@ def test_contact_metrics_come_back_to_python():
     free = ts.simulate("acc2", condition="contact", period=4.0).metrics.contact
     assert free["windup"] is None and free["recovery_time"] is not None and free["peak_contact_force"] > 0.0
     assert ts.simulate("acc2", condition="ideal", period=2.0).metrics.contact is None
+
+
+def test_the_sarcos_condition_returns_pressures_and_spools():
+    assert "sarcos" in ts.CONDITIONS
+    r = ts.simulate("khatib", condition="sarcos", period=2.0)
+    rows = r.t.shape[0]
+    for name in ("pressure_a", "pressure_b", "spool"):
+        a = getattr(r, name)
+        assert a.shape == (rows, 7) and np.all(np.isfinite(a)), name
+    supply = r.config["condition"]["plant"]["actuator"]["supply_pressure"]
+    assert np.all((r.pressure_a >= 0) & (r.pressure_a <= supply) & (r.pressure_b >= 0) & (r.pressure_b <= supply))
+    assert not r.metrics.diverged
+    assert ts.simulate("khatib", condition="ideal", period=2.0).spool.shape == (rows, 0)

@@ -12,11 +12,20 @@
 //! - `identified-ls`, `identified-consistent`: `hydraulic` with the controller model identified from simulated
 //!   noisy data (least squares or log-Cholesky) instead of random 20 % errors; see [`crate::identification`].
 //!
+//! - `sarcos`: the arm as the paper ran it, as far as it is modelled: the electro-hydraulic servo of
+//!   [`crate::HydraulicConfig::default`] on every joint (100 Hz spool, 20.7 MPa supply, 689 MPa effective bulk
+//!   modulus, pistons sized from the URDF effort limits, a 2 kHz local torque servo designed for 30 Hz, full
+//!   load-velocity compensation), the URDF friction, the controller model `identified-consistent` identifies,
+//!   control at 500 Hz, and realistic sensing: a 16-bit ADC over each joint range (27-46 µrad on the default
+//!   arm) after 1e-4 rad of noise, the velocity by differences of the measured angle through a 50 Hz
+//!   first-order low-pass (no velocity sensor), and one control period of computation and transport delay.
+//!
 //! Every number is a field with the value written below, and each can be overridden (CLI flags, Python
 //! keyword arguments, or the JSON of a saved result).
 
 use serde::{Deserialize, Serialize};
 
+use crate::actuator::{ActuatorConfig, HydraulicConfig};
 use crate::contact::{Obstacle, Push};
 use crate::error::SimError;
 use crate::plant::{Integrator, JointLimitMode, PlantConfig};
@@ -105,6 +114,7 @@ impl Condition {
             name: "ideal".into(),
             control_rate_hz: 500.0,
             plant: PlantConfig {
+                actuator: ActuatorConfig::Valve,
                 integrator: Integrator::Rk4,
                 rate_hz: 2000.0,
                 valve_time_constant: 0.0,
@@ -185,12 +195,42 @@ impl Condition {
             "identified-ls" => Ok(Condition::identified(crate::identification::Estimator::LeastSquares)),
             "identified-consistent" => Ok(Condition::identified(crate::identification::Estimator::Consistent)),
             "contact" => Ok(Condition::contact()),
+            "sarcos" => Ok(Condition::sarcos()),
             _ => Err(SimError::InvalidConfig(format!("unknown condition '{name}' (known: {})", Self::PRESETS.join(", ")))),
         }
     }
 
+    /// The paper's hydraulic arm as far as it is modelled (see the module documentation).
+    pub fn sarcos() -> Self {
+        Condition {
+            name: "sarcos".into(),
+            control_rate_hz: 500.0,
+            plant: PlantConfig {
+                actuator: ActuatorConfig::Hydraulic(HydraulicConfig::default()),
+                valve_time_constant: 0.0,
+                friction_scale: 1.0,
+                ..PlantConfig::default()
+            },
+            controller_model: ControllerModel::Identified {
+                estimator: crate::identification::Estimator::Consistent,
+                identification: Default::default(),
+            },
+            sensors: SensorConfig {
+                q_noise_std: 1e-4,
+                adc_bits: 16,
+                velocity_from_differences: true,
+                velocity_filter_hz: 50.0,
+                delay_periods: 1,
+                ..SensorConfig::default()
+            },
+            engine: Engine::Native,
+            obstacle: None,
+            push: None,
+        }
+    }
+
     /// Names of the presets.
-    pub const PRESETS: [&'static str; 5] = ["ideal", "hydraulic", "identified-ls", "identified-consistent", "contact"];
+    pub const PRESETS: [&'static str; 6] = ["ideal", "hydraulic", "identified-ls", "identified-consistent", "contact", "sarcos"];
 
     /// Plant steps per control period.
     pub fn substeps(&self) -> Result<usize, SimError> {

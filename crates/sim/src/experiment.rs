@@ -144,7 +144,7 @@ pub(crate) fn run_with_controller_model(
     let limits = DivergenceLimits::new(robot, &config.trajectory)?;
     let trajectory = Trajectory::new(config.trajectory.clone(), start)?;
     check_reach(robot, &trajectory)?;
-    let mut sensors = Sensors::new(config.condition.sensors.clone(), n, sensor_seed(config.seed))?;
+    let mut sensors = Sensors::for_model(config.condition.sensors.clone(), &robot.model, sensor_seed(config.seed))?;
     controller.reset();
 
     let mut log = match &mcap {
@@ -192,7 +192,16 @@ pub(crate) fn run_with_controller_model(
                     None => f.placement,
                 };
             }
-            let sample = LogSample { t, q: plant.q(), v: plant.v(), tau_cmd: &tau_cmd, tau: plant.applied_torque(), x_d: &reference.x, x: &x };
+            let sample = LogSample {
+                t,
+                q: plant.q(),
+                v: plant.v(),
+                tau_cmd: &tau_cmd,
+                tau: plant.applied_torque(),
+                x_d: &reference.x,
+                x: &x,
+                hydraulic: plant.hydraulic(),
+            };
             log.write_sample(&sample, &frame_names, &frame_placements)?;
         }
         if e.norm() > limits.task_error {
@@ -314,4 +323,9 @@ fn record(series: &mut TimeSeries, t: f64, plant: &dyn Plant, tau_cmd: &[f64], x
     series.e.extend_from_slice((x_d - x).as_slice());
     series.contact_force.push(plant.contact_force());
     series.posture_error.push(plant.q().iter().zip(rest).map(|(q, r)| (q - r).powi(2)).sum::<f64>().sqrt());
+    if let Some(h) = plant.hydraulic() {
+        series.pressure_a.extend_from_slice(h.pressure_a);
+        series.pressure_b.extend_from_slice(h.pressure_b);
+        series.spool.extend_from_slice(h.spool);
+    }
 }

@@ -6,7 +6,8 @@
 //!
 //! | piece | module | what it models |
 //! |---|---|---|
-//! | plant | [`plant`] | true forward dynamics, RK4 or semi-implicit Euler, valve lag, saturation, friction, limits |
+//! | plant | [`plant`] | true forward dynamics, RK4 or semi-implicit Euler, saturation, friction, limits |
+//! | actuators | [`actuator`] | ideal torque source, first-order valve, electro-hydraulic servo with its torque loop |
 //! | second engine | [`rapier_plant`] | the same plant in rapier (reduced-coordinate multibody), with contact |
 //! | contact | [`contact`] | an obstacle that blocks the end-effector, a push on a link, their metrics |
 //! | model error | [`model_error`] | a controller model with perturbed, still consistent inertias (or a second URDF) |
@@ -15,7 +16,8 @@
 //! | identification | [`identification`] | excitation, noisy data, least squares and consistent estimates |
 //! | robot | [`robot`] | the robot as data (URDF and its hash, task frame, rest posture), bundled arms, rest checks |
 //! | strict configurations | [`config`] | unknown fields are errors that name the field's path |
-//! | conditions | [`condition`] | the presets `ideal`, `hydraulic`, `identified-ls`, `identified-consistent`, `contact` |
+//! | conditions | [`condition`] | the presets `ideal`, `hydraulic`, `identified-ls`, `identified-consistent`, `contact`, `sarcos` |
+//! | actuator bench | [`characterisation`] | one joint's torque step response and chirp frequency response, blocked, moving or driven |
 //! | experiment | [`experiment`] | the loop sense -> control -> log -> actuate and integrate; metrics |
 //! | limits | [`limits`] | time beyond and worst excess over the joint position, velocity and effort limits |
 //! | table | [`table`] | all laws x the paper's three speeds in parallel, as Table I |
@@ -35,7 +37,8 @@
 
 #![warn(missing_docs)]
 
-mod actuator;
+pub mod actuator;
+pub mod characterisation;
 pub mod condition;
 pub mod config;
 pub mod contact;
@@ -54,6 +57,8 @@ pub mod sensor;
 pub mod table;
 pub mod trajectory;
 
+pub use actuator::{ActuatorConfig, HydraulicConfig, HydraulicSignals};
+pub use characterisation::{characterise, BenchConfig, Characterisation, Load};
 pub use condition::{Condition, ControllerModel, Engine};
 pub use contact::{ContactMetrics, Obstacle, Push};
 pub use error::SimError;

@@ -3,7 +3,9 @@
 //! Channels (JSON messages, each with a JSON schema):
 //! - `/joint_state` (`taskspace.JointState`): `t`, `name[]`, `q[]`, `v[]` (true plant state);
 //! - `/task` (`taskspace.TaskState`): `t`, `x_d[3]`, `x[3]`, `e[3]`, `error_norm`;
-//! - `/torque` (`taskspace.Torque`): `t`, `commanded[]`, `applied[]`;
+//! - `/torque` (`taskspace.Torque`): `t`, `commanded[]`, `applied[]` (the torque the actuators deliver);
+//! - `/hydraulic` (`taskspace.Hydraulic`), with the hydraulic actuator only: `t`, `pressure_a[]`,
+//!   `pressure_b[]` (Pa), `spool[]` (1 = fully open towards A);
 //! - `/tf` (`foxglove.FrameTransform`): one message per link, its world placement relative to the root link,
 //!   so the arm shows in Foxglove's 3-D panel (at most 100 Hz).
 //!
@@ -39,6 +41,8 @@ pub struct LogSample<'a> {
     pub x_d: &'a Vector3<f64>,
     /// Actual task position.
     pub x: &'a Vector3<f64>,
+    /// Chamber pressures and spool positions of a hydraulic actuator.
+    pub hydraulic: Option<crate::actuator::HydraulicSignals<'a>>,
 }
 
 struct Channels {
@@ -46,6 +50,8 @@ struct Channels {
     task: u16,
     torque: u16,
     tf: u16,
+    /// Added at the first sample with hydraulic signals.
+    hydraulic: Option<u16>,
 }
 
 /// An open MCAP log.
@@ -62,6 +68,7 @@ pub struct McapLog {
 const JOINT_STATE_SCHEMA: &str = r#"{"type":"object","title":"taskspace.JointState","properties":{"t":{"type":"number","description":"time (s)"},"name":{"type":"array","items":{"type":"string"}},"q":{"type":"array","items":{"type":"number"},"description":"joint positions (rad)"},"v":{"type":"array","items":{"type":"number"},"description":"joint velocities (rad/s)"}}}"#;
 const TASK_SCHEMA: &str = r#"{"type":"object","title":"taskspace.TaskState","properties":{"t":{"type":"number"},"x_d":{"type":"array","items":{"type":"number"},"description":"desired position (m)"},"x":{"type":"array","items":{"type":"number"},"description":"actual position (m)"},"e":{"type":"array","items":{"type":"number"},"description":"x_d - x (m)"},"error_norm":{"type":"number","description":"|x_d - x| (m)"}}}"#;
 const TORQUE_SCHEMA: &str = r#"{"type":"object","title":"taskspace.Torque","properties":{"t":{"type":"number"},"commanded":{"type":"array","items":{"type":"number"},"description":"controller output (N m)"},"applied":{"type":"array","items":{"type":"number"},"description":"delivered by the valves (N m)"}}}"#;
+const HYDRAULIC_SCHEMA: &str = r#"{"type":"object","title":"taskspace.Hydraulic","properties":{"t":{"type":"number"},"pressure_a":{"type":"array","items":{"type":"number"},"description":"chamber A pressure (Pa)"},"pressure_b":{"type":"array","items":{"type":"number"},"description":"chamber B pressure (Pa)"},"spool":{"type":"array","items":{"type":"number"},"description":"spool position (1 = fully open towards A)"}}}"#;
 const FRAME_TRANSFORM_SCHEMA: &str = r#"{"title":"foxglove.FrameTransform","type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}}},"parent_frame_id":{"type":"string"},"child_frame_id":{"type":"string"},"translation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"rotation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}"#;
 
 fn io_error(path: &Path, e: impl std::fmt::Display) -> SimError {
@@ -88,6 +95,7 @@ impl McapLog {
             task: channel("taskspace.TaskState", TASK_SCHEMA, "/task")?,
             torque: channel("taskspace.Torque", TORQUE_SCHEMA, "/torque")?,
             tf: channel("foxglove.FrameTransform", FRAME_TRANSFORM_SCHEMA, "/tf")?,
+            hydraulic: None,
         };
         writer
             .write_metadata(&mcap::records::Metadata { name: "taskspace.run".into(), metadata: metadata.clone() })
@@ -122,6 +130,22 @@ impl McapLog {
             &json!({"t": s.t, "x_d": s.x_d.as_slice(), "x": s.x.as_slice(), "e": e.as_slice(), "error_norm": e.norm()}),
         )?;
         self.write(self.channels.torque, s.t, &json!({"t": s.t, "commanded": s.tau_cmd, "applied": s.tau}))?;
+        if let Some(h) = &s.hydraulic {
+            let channel = match self.channels.hydraulic {
+                Some(id) => id,
+                None => {
+                    let path = &self.path;
+                    let schema = self
+                        .writer
+                        .add_schema("taskspace.Hydraulic", "jsonschema", HYDRAULIC_SCHEMA.as_bytes())
+                        .map_err(|e| io_error(path, e))?;
+                    let id = self.writer.add_channel(schema, "/hydraulic", "json", &BTreeMap::new()).map_err(|e| io_error(path, e))?;
+                    *self.channels.hydraulic.insert(id)
+                }
+            };
+            let message = json!({"t": s.t, "pressure_a": h.pressure_a, "pressure_b": h.pressure_b, "spool": h.spool});
+            self.write(channel, s.t, &message)?;
+        }
         if s.t - self.last_tf_time >= 0.01 - 1e-9 {
             self.last_tf_time = s.t;
             let sec = s.t.max(0.0).floor();

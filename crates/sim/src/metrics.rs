@@ -35,6 +35,16 @@ pub struct TimeSeries {
     /// empty for the other laws.
     #[serde(default)]
     pub windup: Vec<f64>,
+    /// Chamber A pressure of each joint's hydraulic actuator (Pa, n per row); empty for the other actuators.
+    #[serde(default)]
+    pub pressure_a: Vec<f64>,
+    /// Chamber B pressure (Pa, n per row); empty for the other actuators.
+    #[serde(default)]
+    pub pressure_b: Vec<f64>,
+    /// Spool position of each joint's servo-valve (1 = fully open towards A, n per row); empty for the other
+    /// actuators.
+    #[serde(default)]
+    pub spool: Vec<f64>,
 }
 
 impl TimeSeries {

@@ -1,14 +1,20 @@
-//! The plant: the true robot's forward dynamics, integrated at the plant rate, driven through a first-order
-//! hydraulic valve, with torque saturation, joint friction the controller does not know, and joint limits.
+//! The plant: the true robot's forward dynamics, integrated at the plant rate, driven through its actuators
+//! ([`crate::actuator`]: an ideal torque source, the first-order valve, or the electro-hydraulic servo), with
+//! torque saturation, joint friction the controller does not know, and joint limits.
 //!
-//! State `(q, v, τ)`: joint positions, velocities and the torque the valves deliver. Between two control
-//! updates the command `τ_cmd` is held (zero-order hold) and the plant takes `rate / control rate` steps of
+//! State `(q, v, τ)` and the actuator's own states: joint positions, velocities and the torque the actuators
+//! deliver. Between two control updates the command `τ_cmd` is held (zero-order hold) and the plant takes
+//! `rate / control rate` steps of
 //!
 //! ```text
 //! q̇ = v
 //! v̇ = M(q)⁻¹ (τ - τ_friction(v) + τ_limit(q, v) - C(q, v) v - g(q))     (forward dynamics of the true model)
-//! τ̇ = (sat(τ_cmd) - τ) / T_v                                           (valve lag; τ = sat(τ_cmd) if T_v = 0)
+//! τ̇ = (sat(τ_cmd) - τ) / T_v                                           (the first-order valve, the default;
+//!                                                                       τ = sat(τ_cmd) if T_v = 0)
 //! ```
+//!
+//! The hydraulic servo's torque is held over a plant step and its states (spool, chamber pressures) advance
+//! after the rigid-body step over the joint motion of that step (see [`crate::actuator`]).
 //!
 //! Forward dynamics is the articulated body algorithm. On the 7-DOF arms it is 5 to 8 % faster than CRBA with
 //! the sparse Cholesky solve (Panda: 1015 against 1099 ns in one run of `scripts/bench-vs-pinocchio.sh`; default
@@ -21,7 +27,7 @@ use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 use taskspace_dynamics::{aba, Data, Model};
 
-use crate::actuator::{whole_steps, Actuators};
+use crate::actuator::{whole_steps, Actuator, ActuatorConfig, HydraulicSignals, Joints};
 use crate::error::SimError;
 
 /// The numerical integrator of the plant.
@@ -58,12 +64,16 @@ pub enum JointLimitMode {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlantConfig {
+    /// The actuator model, default the first-order valve of `valve_time_constant` (see [`crate::actuator`]).
+    pub actuator: ActuatorConfig,
     /// Integrator, default RK4.
     pub integrator: Integrator,
     /// Plant integration rate in Hz, default 2000 (a multiple of the control rate is required).
     pub rate_hz: f64,
     /// Valve time constant `T_v` in seconds, default 0.005 (5 ms; the closed torque loop of the hydraulic arm
     /// is slower than the 0.6 ms of a 250 Hz valve, see `shared/notes/sarcos-master-arm.md`). 0 means no lag.
+    /// With RK4 it must be 0 or at least the plant step `1 / rate_hz` (RK4 on the lag is unstable from
+    /// `h / T_v = 2.78` and already 2 % off the exponential at 1; raise the rate for a shorter lag).
     pub valve_time_constant: f64,
     /// Multiplies the URDF `<dynamics damping friction>` of every joint, default 1; 0 removes friction.
     pub friction_scale: f64,
@@ -78,6 +88,7 @@ pub struct PlantConfig {
 impl Default for PlantConfig {
     fn default() -> Self {
         PlantConfig {
+            actuator: ActuatorConfig::Valve,
             integrator: Integrator::Rk4,
             rate_hz: 2000.0,
             valve_time_constant: 0.005,
@@ -99,6 +110,14 @@ impl PlantConfig {
         if !(self.valve_time_constant.is_finite() && self.valve_time_constant >= 0.0) {
             return Err(bad("valve_time_constant", self.valve_time_constant));
         }
+        let h = 1.0 / self.rate_hz;
+        if self.integrator == Integrator::Rk4 && self.valve_time_constant > 0.0 && self.valve_time_constant < h * (1.0 - 1e-9) {
+            return Err(SimError::InvalidConfig(format!(
+                "plant valve_time_constant {} s is below the RK4 plant step {h} s, where RK4 is inaccurate and, from                  2.78 steps a time constant, unstable: raise plant rate_hz to at least {} Hz, or use 0 for no lag",
+                self.valve_time_constant,
+                1.0 / self.valve_time_constant
+            )));
+        }
         if !(self.friction_scale.is_finite() && self.friction_scale >= 0.0) {
             return Err(bad("friction_scale", self.friction_scale));
         }
@@ -115,7 +134,7 @@ impl PlantConfig {
                 )));
             }
         }
-        Ok(())
+        self.actuator.validate(self)
     }
 }
 
@@ -139,6 +158,10 @@ pub trait Plant: Send {
     fn contact_force(&self) -> f64 {
         0.0
     }
+    /// The chamber pressures and spool positions of a hydraulic actuator; `None` for the other actuators.
+    fn hydraulic(&self) -> Option<HydraulicSignals<'_>> {
+        None
+    }
 }
 
 /// The state derivative buffers of one RK4 stage.
@@ -161,7 +184,8 @@ pub struct NativePlant {
     model: Model,
     data: Data,
     config: PlantConfig,
-    joints: Actuators,
+    joints: Joints,
+    pub(crate) actuator: Actuator,
     time: f64,
     q: DVector<f64>,
     v: DVector<f64>,
@@ -175,6 +199,9 @@ pub struct NativePlant {
     v_mid: DVector<f64>,
     tau_mid: DVector<f64>,
     stages: [Stage; 4],
+    /// The joint state at the start of the step, for an actuator that integrates over the joint's motion.
+    q_start: DVector<f64>,
+    v_start: DVector<f64>,
 }
 
 impl NativePlant {
@@ -182,13 +209,15 @@ impl NativePlant {
     pub fn new(model: Model, config: PlantConfig) -> Result<Self, SimError> {
         config.validate()?;
         let n = model.nv();
-        let joints = Actuators::new(&model, &config);
+        let joints = Joints::new(&model, &config);
+        let actuator = Actuator::new(&model, &config)?;
         let data = Data::new(&model);
         Ok(NativePlant {
             model,
             data,
             config,
             joints,
+            actuator,
             time: 0.0,
             q: DVector::zeros(n),
             v: DVector::zeros(n),
@@ -199,6 +228,8 @@ impl NativePlant {
             v_mid: DVector::zeros(n),
             tau_mid: DVector::zeros(n),
             stages: [Stage::new(n), Stage::new(n), Stage::new(n), Stage::new(n)],
+            q_start: DVector::zeros(n),
+            v_start: DVector::zeros(n),
         })
     }
 
@@ -226,14 +257,18 @@ impl NativePlant {
 
     /// One plant step of size `h` under the held command.
     fn step(&mut self, h: f64) -> Result<(), SimError> {
+        if self.actuator.needs_step_start() {
+            self.q_start.copy_from(&self.q);
+            self.v_start.copy_from(&self.v);
+        }
         match self.config.integrator {
             Integrator::SemiImplicitEuler => {
                 self.derivative(0, State::Current)?;
                 let s = &self.stages[0];
-                // v += h v̇ ;  q += h v(new) ;  τ: exact exponential of the valve ODE over the step
+                // v += h v̇ ;  q += h v(new) ;  τ: the actuator advances itself (the valve by its exponential)
                 self.v.axpy(h, &s.dv, 1.0);
                 self.q.axpy(h, &self.v, 1.0);
-                self.advance_valve_exactly(h);
+                self.finish_actuator_step(h, false);
             }
             Integrator::Rk4 => {
                 self.derivative(0, State::Current)?;
@@ -250,9 +285,7 @@ impl NativePlant {
                     self.v[i] += w * (k1.dv[i] + 2.0 * k2.dv[i] + 2.0 * k3.dv[i] + k4.dv[i]);
                     self.tau[i] += w * (k1.dtau[i] + 2.0 * k2.dtau[i] + 2.0 * k3.dtau[i] + k4.dtau[i]);
                 }
-                if self.config.valve_time_constant == 0.0 {
-                    self.tau.copy_from(&self.command);
-                }
+                self.finish_actuator_step(h, true);
             }
         }
         self.time += h;
@@ -262,9 +295,37 @@ impl NativePlant {
         Ok(())
     }
 
-    /// `τ(t + h) = c + (τ - c) e^{-h/T_v}` for the held command c (exact for a constant command).
-    fn advance_valve_exactly(&mut self, h: f64) {
-        Actuators::advance_valve_exactly(self.config.valve_time_constant, h, self.command.as_slice(), self.tau.as_mut_slice());
+    /// The actuator's part of the step (see [`Actuator::finish_step`]).
+    fn finish_actuator_step(&mut self, h: f64, integrated_in_stages: bool) {
+        let NativePlant { actuator, command, q, v, tau, q_start, v_start, .. } = self;
+        actuator.finish_step(
+            h,
+            integrated_in_stages,
+            command.as_slice(),
+            (q_start.as_slice(), v_start.as_slice()),
+            (q.as_slice(), v.as_slice()),
+            tau.as_mut_slice(),
+        );
+    }
+
+    /// Energy drawn from the hydraulic supply since the reset (J); `None` for the other actuators.
+    pub fn hydraulic_supply_energy(&self) -> Option<f64> {
+        self.actuator.hydraulic().map(|h| h.supply_energy())
+    }
+
+    /// Energy stored in the hydraulic actuators' compressed oil now (J); `None` for the other actuators.
+    pub fn hydraulic_stored_energy(&self) -> Option<f64> {
+        self.actuator.hydraulic().map(|h| h.stored_energy(self.q.as_slice()))
+    }
+
+    /// The sizes and servo gains of the hydraulic actuators, per joint; `None` for the other actuators.
+    pub fn hydraulic_sizing(&self) -> Option<&[crate::actuator::JointHydraulics]> {
+        self.actuator.hydraulic().map(|h| h.joints())
+    }
+
+    /// How often the hydraulic relief or anti-cavitation valves clamped a pressure since the reset.
+    pub fn hydraulic_relief_events(&self) -> Option<u64> {
+        self.actuator.hydraulic().map(|h| h.relief_events())
     }
 
     /// The RK4 intermediate state `x + h k_stage` into the `_mid` buffers.
@@ -279,19 +340,17 @@ impl NativePlant {
 
     /// The state derivative at the current or the intermediate state into `stages[stage]`.
     fn derivative(&mut self, stage: usize, at: State) -> Result<(), SimError> {
-        let NativePlant { model, data, config, joints: j, time, q, v, tau, command, net, q_mid, v_mid, tau_mid, stages } =
+        let NativePlant { model, data, config, joints: j, actuator, time, q, v, tau, command, net, q_mid, v_mid, tau_mid, stages, .. } =
             self;
         let (q, v, tau) = match at {
             State::Current => (&*q, &*v, &*tau),
             State::Mid => (&*q_mid, &*v_mid, &*tau_mid),
         };
-        let t_v = config.valve_time_constant;
         let s = &mut stages[stage];
         for i in 0..q.len() {
-            // With no lag the valve delivers the command itself.
-            let delivered = if t_v == 0.0 { command[i] } else { tau[i] };
+            let (delivered, rate) = actuator.stage(command[i], tau[i]);
             net[i] = j.net_torque(config, model, i, q[i], v[i], delivered, *time)?;
-            s.dtau[i] = if t_v == 0.0 { 0.0 } else { (command[i] - tau[i]) / t_v };
+            s.dtau[i] = rate;
         }
         let acc = aba(model, data, q.as_slice(), v.as_slice(), net.as_slice())
             .map_err(|e| SimError::Diverged { time: *time, reason: e.to_string() })?;
@@ -321,6 +380,7 @@ impl Plant for NativePlant {
         self.v.copy_from_slice(v);
         self.tau.copy_from_slice(tau);
         self.command.copy_from_slice(tau);
+        self.actuator.reset(q, v, self.tau.as_mut_slice());
         self.time = 0.0;
         Ok(())
     }
@@ -349,6 +409,10 @@ impl Plant for NativePlant {
 
     fn applied_torque(&self) -> &[f64] {
         self.tau.as_slice()
+    }
+
+    fn hydraulic(&self) -> Option<HydraulicSignals<'_>> {
+        self.actuator.hydraulic().map(|h| h.signals())
     }
 }
 
@@ -491,6 +555,26 @@ mod tests {
         assert!(matches!(plant.advance(&[f64::NAN; 7], 0.002), Err(SimError::NonFinite { .. })));
         assert!(matches!(plant.advance(&[0.0; 7], 0.0007), Err(SimError::InvalidConfig(_))));
         assert!(NativePlant::new(arm(), PlantConfig { rate_hz: -1.0, ..PlantConfig::default() }).is_err());
+    }
+
+    #[test]
+    fn a_valve_lag_below_the_rk4_step_is_refused_not_blown_up() {
+        // RK4 at 2 kHz on T_v = 1e-4 s (h / T_v = 5) used to give joint speeds of 1e12 rad/s.
+        let short = PlantConfig { valve_time_constant: 1e-4, ..PlantConfig::default() };
+        let err = NativePlant::new(arm(), short.clone()).unwrap_err().to_string();
+        assert!(err.contains("valve_time_constant 0.0001 s is below the RK4 plant step") && err.contains("10000 Hz"), "{err}");
+        // At the rate the message asks for, or with the exact exponential of semi-implicit Euler, it runs and
+        // delivers the lag.
+        for config in [
+            PlantConfig { rate_hz: 10_000.0, ..short.clone() },
+            PlantConfig { integrator: Integrator::SemiImplicitEuler, ..short },
+        ] {
+            let mut plant = NativePlant::new(arm(), config).unwrap();
+            plant.reset(&REST, &[0.0; 7], &[0.0; 7]).unwrap();
+            plant.advance(&[1.0; 7], 0.001).unwrap();
+            assert!(plant.v().iter().all(|v| v.abs() < 10.0));
+            assert!((plant.applied_torque()[3] - (1.0 - (-10.0f64).exp())).abs() < 1e-3, "{:?}", plant.applied_torque());
+        }
     }
 
     #[test]

@@ -8,7 +8,9 @@
 //! are set to zero: the plant's friction is the project's own.
 //!
 //! The actuators are [`crate::actuator`]'s, shared with [`crate::NativePlant`]: the held command is saturated,
-//! the valve advances by its exact exponential, and the joint receives `τ_net = τ - friction + τ_limit`.
+//! the joint receives `τ_net = τ - friction + τ_limit` from the torque at the step's start, and the actuator
+//! advances itself after the step (the valve by its exact exponential, the hydraulic servo over the step's joint
+//! motion).
 //! Rapier has no "apply joint torque": `+τ_net a` on the child body and `-τ_net a` on the parent body (`a` the
 //! joint axis in the world) is exactly a generalised force `τ_net` on joint i and nothing on the others.
 //!
@@ -28,7 +30,7 @@ use rapier3d_f64::prelude::{
 use rapier3d_f64::math::{Mat3, Pose, Rotation, Vector};
 use taskspace_dynamics::{Data, JointKind, Model, Transform};
 
-use crate::actuator::{whole_steps, Actuators};
+use crate::actuator::{whole_steps, Actuator, HydraulicSignals, Joints};
 use crate::contact::{Obstacle, Push};
 use crate::error::SimError;
 use crate::plant::{Plant, PlantConfig};
@@ -75,7 +77,8 @@ struct Scene {
 pub struct RapierPlant {
     model: Model,
     config: PlantConfig,
-    actuators: Actuators,
+    joints: Joints,
+    actuator: Actuator,
     world: PhysicsWorld,
     /// The body each joint moves, in joint order.
     bodies: Vec<RigidBodyHandle>,
@@ -97,6 +100,9 @@ pub struct RapierPlant {
     /// Contact force on the end-effector over the last step (N).
     contact_force: f64,
     data: Data,
+    /// The joint state at the start of the step, for an actuator that integrates over the joint's motion.
+    q_start: DVector<f64>,
+    v_start: DVector<f64>,
 }
 
 impl RapierPlant {
@@ -157,12 +163,14 @@ impl RapierPlant {
             }
             None => return Err(SimError::InvalidConfig("the model has no joints".into())),
         };
-        let actuators = Actuators::new(&model, &config);
+        let joints = Joints::new(&model, &config);
+        let actuator = Actuator::new(&model, &config)?;
         let data = Data::new(&model);
         let mut plant = RapierPlant {
             model,
             config,
-            actuators,
+            joints,
+            actuator,
             world,
             bodies,
             parents,
@@ -177,6 +185,8 @@ impl RapierPlant {
             command: DVector::zeros(n),
             contact_force: 0.0,
             data,
+            q_start: DVector::zeros(n),
+            v_start: DVector::zeros(n),
         };
         {
             let PhysicsWorld { bodies, multibody_joints, .. } = &mut plant.world;
@@ -262,15 +272,18 @@ impl RapierPlant {
     /// One plant step of size `h` under the held command.
     fn step(&mut self, h: f64) -> Result<(), SimError> {
         // τ_net from the state at the start of the step (as semi-implicit Euler evaluates v̇)
-        let t_v = self.config.valve_time_constant;
+        if self.actuator.needs_step_start() {
+            self.q_start.copy_from(&self.q);
+            self.v_start.copy_from(&self.v);
+        }
         for b in &self.bodies {
             let rb = &mut self.world.bodies[*b];
             rb.reset_forces(false);
             rb.reset_torques(false);
         }
         for i in 0..self.bodies.len() {
-            let delivered = if t_v == 0.0 { self.command[i] } else { self.tau[i] };
-            let net = self.actuators.net_torque(&self.config, &self.model, i, self.q[i], self.v[i], delivered, self.time)?;
+            let (delivered, _) = self.actuator.stage(self.command[i], self.tau[i]);
+            let net = self.joints.net_torque(&self.config, &self.model, i, self.q[i], self.v[i], delivered, self.time)?;
             let JointKind::Revolute { axis } = self.model.joints()[i].kind else { unreachable!("checked in new") };
             let rb = &mut self.world.bodies[self.bodies[i]];
             // The child body is the joint frame after X_J(q): the axis is the same in both frames.
@@ -293,9 +306,16 @@ impl RapierPlant {
             }
         }
         self.world.step();
-        Actuators::advance_valve_exactly(t_v, h, self.command.as_slice(), self.tau.as_mut_slice());
         self.time += h;
         self.read_state();
+        self.actuator.finish_step(
+            h,
+            false,
+            self.command.as_slice(),
+            (self.q_start.as_slice(), self.v_start.as_slice()),
+            (self.q.as_slice(), self.v.as_slice()),
+            self.tau.as_mut_slice(),
+        );
         self.contact_force = match &self.scene {
             Some(scene) => {
                 let impulse: Vector = self.world.narrow_phase.contact_pairs_with(scene.sphere).map(|p| p.total_impulse()).sum();
@@ -351,6 +371,8 @@ impl Plant for RapierPlant {
         self.time = 0.0;
         self.contact_force = 0.0;
         self.read_state();
+        let (q_now, v_now) = (self.q.clone(), self.v.clone());
+        self.actuator.reset(q_now.as_slice(), v_now.as_slice(), self.tau.as_mut_slice());
         if let Some(Scene { obstacle: Some((body, o, rest_point)), .. }) = &self.scene {
             let c = o.center_at(rest_point, 0.0);
             self.world.bodies[*body].set_translation(Vector::new(c[0], c[1], c[2]), true);
@@ -360,7 +382,7 @@ impl Plant for RapierPlant {
 
     fn advance(&mut self, tau_cmd: &[f64], duration: f64) -> Result<(), SimError> {
         crate::error::check_input("tau_cmd", tau_cmd, self.model.nv())?;
-        self.actuators.saturate(tau_cmd, self.command.as_mut_slice());
+        self.joints.saturate(tau_cmd, self.command.as_mut_slice());
         let h = self.step_size();
         for _ in 0..whole_steps(duration, h)? {
             self.step(h)?;
@@ -386,5 +408,9 @@ impl Plant for RapierPlant {
 
     fn contact_force(&self) -> f64 {
         self.contact_force
+    }
+
+    fn hydraulic(&self) -> Option<HydraulicSignals<'_>> {
+        self.actuator.hydraulic().map(|h| h.signals())
     }
 }

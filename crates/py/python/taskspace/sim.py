@@ -255,6 +255,11 @@ class SimResult:
     e: np.ndarray = field(repr=False)
     #: ``|q - q_rest|`` (N,), rad.
     posture_error: np.ndarray = field(repr=False)
+    #: The hydraulic actuator's chamber pressures (Pa) and spool positions (1 = fully open towards chamber A),
+    #: (N, n); (N, 0) under the other actuators (``tau`` is the torque it delivers).
+    pressure_a: np.ndarray = field(repr=False)
+    pressure_b: np.ndarray = field(repr=False)
+    spool: np.ndarray = field(repr=False)
 
     @property
     def law(self) -> str:

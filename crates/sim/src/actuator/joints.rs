@@ -1,10 +1,9 @@
-//! The actuator and joint model every plant shares, whatever integrates the rigid-body dynamics: torque
-//! saturation, the first-order valve, joint friction and the joint-limit spring of [`PlantConfig`].
+//! What every joint adds to its actuator's torque, whatever the actuator and whatever integrates the rigid-body
+//! dynamics: torque saturation of the command, joint friction and the joint-limit spring of [`PlantConfig`].
 //!
 //! ```text
 //! c       = clamp(τ_cmd, -τ_max, τ_max)                          (saturation of the held command)
-//! τ(t+h)  = c + (τ(t) - c) e^{-h/T_v}                            (valve lag, exact for a held command)
-//! τ_net   = τ - (b v + f_c tanh(v / v_s)) + τ_limit(q, v)        (what the joint receives)
+//! τ_net   = τ - (b v + f_c tanh(v / v_s)) + τ_limit(q, v)        (what the joint receives from torque τ)
 //! ```
 //!
 //! The native plant ([`crate::NativePlant`]) evaluates `τ_net` at every RK4 stage; the rapier plant
@@ -15,9 +14,9 @@ use taskspace_dynamics::Model;
 use crate::error::SimError;
 use crate::plant::{JointLimitMode, PlantConfig};
 
-/// Per-joint constants of the actuators, taken from the true model and the configuration.
+/// Per-joint constants of friction, saturation and limits, taken from the true model and the configuration.
 #[derive(Clone, Debug)]
-pub(crate) struct Actuators {
+pub(crate) struct Joints {
     /// Viscous friction b (N m s/rad), the URDF damping times `friction_scale`.
     viscous: Vec<f64>,
     /// Coulomb friction f_c (N m), the URDF friction times `friction_scale`.
@@ -28,10 +27,10 @@ pub(crate) struct Actuators {
     upper: Vec<f64>,
 }
 
-impl Actuators {
+impl Joints {
     /// The constants of `model`'s joints under `config`.
     pub(crate) fn new(model: &Model, config: &PlantConfig) -> Self {
-        Actuators {
+        Joints {
             viscous: model.joints().iter().map(|j| j.damping * config.friction_scale).collect(),
             coulomb: model.joints().iter().map(|j| j.friction * config.friction_scale).collect(),
             effort: model.joints().iter().map(|j| j.limits.effort * config.torque_limit_scale).collect(),
@@ -45,19 +44,6 @@ impl Actuators {
         for (i, &t) in tau_cmd.iter().enumerate() {
             let limit = self.effort[i];
             command[i] = t.clamp(-limit, limit);
-        }
-    }
-
-    /// `τ(t + h) = c + (τ - c) e^{-h/T_v}` for the held command c (exact for a constant command; `τ = c` if
-    /// `T_v = 0`).
-    pub(crate) fn advance_valve_exactly(t_v: f64, h: f64, command: &[f64], tau: &mut [f64]) {
-        if t_v == 0.0 {
-            tau.copy_from_slice(command);
-        } else {
-            let decay = (-h / t_v).exp();
-            for i in 0..tau.len() {
-                tau[i] = command[i] + (tau[i] - command[i]) * decay;
-            }
         }
     }
 
@@ -98,15 +84,4 @@ impl Actuators {
         };
         Ok(delivered - friction + limit)
     }
-}
-
-/// The number of plant steps of size `h` in one control period `duration`, or an error if it is not whole.
-pub(crate) fn whole_steps(duration: f64, h: f64) -> Result<usize, SimError> {
-    let steps = (duration / h).round();
-    if !(steps >= 1.0) || ((steps * h - duration).abs() > 1e-9 * duration.max(1.0)) {
-        return Err(SimError::InvalidConfig(format!(
-            "the control period {duration} s is not a whole number of plant steps of {h} s"
-        )));
-    }
-    Ok(steps as usize)
 }

@@ -1,0 +1,705 @@
+//! An electro-hydraulic joint actuator with its local torque servo (Merritt, "Hydraulic Control Systems",
+//! 1967, ch. 5-6; Watton, "Fluid Power Systems", 1989; the structure of Hopsan's and Project Chrono's
+//! valve-cylinder models; see `shared/notes/hydraulics.md`). Per joint:
+//!
+//! ```text
+//! servo (rate f_s):  τ_m = D (p_a - p_b)                                        (load-pressure torque sensing)
+//!                    u   = sat( K_p (c - τ_m) + I + k_v D q̇ / K_q(p) ),  İ = K_i (c - τ_m)
+//! spool:             ẍ_v = ω_v² (u - x_v) - 2 ζ_v ω_v ẋ_v,   |x_v| ≤ 1          (second order, mechanical stop)
+//! opening:           a = sign(x_v) max(|x_v| - d, 0) / (1 - d)                  (dead band d of an overlapped spool)
+//! orifices:          q = k a g(Δp),  g(Δp) = sign(Δp) √|Δp| above p_tr, C¹ and linear through 0 below it
+//!                    (k = C_d w √(2/ρ) of the textbook q = C_d w x_v √(2 |Δp| / ρ), sized from the speed below)
+//!                    a > 0: supply -> A, B -> return;  a < 0: A -> return, supply -> B (critically centred)
+//! chambers:          ṗ_a = β / V_a(q) (q_a - D q̇ - C_l (p_a - p_b)),   V_a = V_0 + D (q - q_lower)
+//!                    ṗ_b = β / V_b(q) (q_b + D q̇ + C_l (p_a - p_b)),   V_b = V_0 + D (q_upper - q)
+//! torque:            τ = D (p_a - p_b)                                          (rotary vane, or a piston of area
+//!                                                                                A on a moment arm r: D = A r)
+//! ```
+//!
+//! Sizing, per joint, from the robot (`τ_max` the saturation limit, `q̇_max` the URDF velocity limit):
+//! - displacement `D = m_τ τ_max / (p_s - p_r)`: the stall torque is `m_τ` times the effort limit
+//!   (`m_τ = 1.5`: the effort limit is reached at 2/3 of the supply pressure, Merritt's maximum-power design);
+//! - valve coefficient `k` such that the fully open valve, at the no-load edge drop `(p_s - p_r) / 2`, passes
+//!   `m_q D q̇_max` (`m_q = 1.25`);
+//! - dead volume `V_0` a fraction of the swept volume `D (q_upper - q_lower)` (hoses, ports, manifold);
+//! - internal leakage `C_l` passing `leakage_fraction` of the rated flow at the full pressure difference.
+//!
+//! Torque servo gains, per joint, from the linearised blocked actuator (Merritt §6): with the nominal flow gain
+//! `K_q = k √((p_s - p_r) / 2)` and the total volume `V_t = V_a + V_b`, `τ̇ = (4 β D K_q / V_t) x_v` at a
+//! centred spool, so `K_p = ω_c V_t / (4 β D K_q)` makes the blocked torque loop first order with bandwidth
+//! `ω_c = 2π torque_bandwidth_hz` (when the spool is faster than `ω_c`), and `K_i = integral_ratio ω_c K_p`
+//! puts the PI zero a decade-ish below. The velocity feedforward `k_v D q̇ / K_q(p)` (the valve opening that
+//! passes the load flow `D q̇` at the present pressures) is the load-velocity compensation of Boaventura et al.
+//! ("Model-based hydraulic impedance control for dynamic robots", T-RO 2015) and Focchi et al. on HyQ: without
+//! it the piston's motion is a flow the torque loop must fight, and the torque bandwidth falls with the load
+//! speed.
+//!
+//! Pressures are clamped to `[p_r, p_s]`: ideal anti-cavitation check valves (to return) and relief valves (to
+//! supply pressure), standard on servo actuators; [`HydraulicServo::relief_events`] counts how often they act.
+//!
+//! Integration (per plant step `h`, after the rigid-body step; the torque the joint receives is held over the
+//! step): the servo samples at the step's start when its period is due; then `substeps` substeps of
+//! `δ = h / substeps`, each with the joint position and velocity interpolated linearly over the step, advance
+//! the spool by the exact discretisation of its linear ODE under the held current (any `ω_v δ` is stable) and
+//! the two pressures by a linearly implicit (Rosenbrock) Euler step with the exact 2x2 Jacobian of the flows
+//! (A-stable, so the stiff laminar region near Δp = 0 cannot blow up). The coupling to the joint is explicit
+//! over one plant step: stable for `ω_h h < 2`, with an error O((ω_h h)²) on the hydraulic natural frequency
+//! (0.3 % at the default arm's stiffest joint at 2 kHz; see the convergence study in `crates/sim/README.md`).
+
+use nalgebra::Matrix3;
+use serde::{Deserialize, Serialize};
+use taskspace_dynamics::Model;
+
+use crate::error::SimError;
+use crate::plant::PlantConfig;
+
+/// The electro-hydraulic actuator's numbers; every field has its unit, default and source.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HydraulicConfig {
+    /// Supply pressure `p_s` (Pa), default 20.7e6 (3000 psi, typical of robot hydraulics; HyQ's valves are rated
+    /// to it).
+    pub supply_pressure: f64,
+    /// Return (tank) pressure `p_r` (Pa, gauge), default 0.
+    pub return_pressure: f64,
+    /// Effective bulk modulus `β` (Pa), default 689e6 (Merritt's design value of 100 000 psi: oil's 1.5-1.9 GPa
+    /// lowered by hose compliance and entrained air).
+    pub bulk_modulus: f64,
+    /// Transition pressure `p_tr` below which orifice flow is laminar (linear in Δp) (Pa), default 2e5 (2 bar,
+    /// Chrono's laminar region).
+    pub laminar_pressure: f64,
+    /// Internal (cross-piston) leakage: the fraction of the valve's rated flow that leaks at the full pressure
+    /// difference `p_s - p_r`, default 0.01 (an assumption; a worn actuator leaks more).
+    pub leakage_fraction: f64,
+    /// Stall torque `D (p_s - p_r)` as a multiple `m_τ` of the joint's effort limit, default 1.5 (the effort
+    /// limit at 2/3 of the supply pressure: Merritt's maximum-power sizing).
+    pub stall_torque_margin: f64,
+    /// The fully open valve's no-load flow as a multiple `m_q` of `D q̇_max` (the URDF velocity limit), default
+    /// 1.25.
+    pub flow_margin: f64,
+    /// Dead volume of each chamber as a fraction of the swept volume `D (q_upper - q_lower)`, default 0.5 (hoses,
+    /// ports and manifold; an assumption).
+    pub dead_volume_fraction: f64,
+    /// Spool natural frequency `ω_v / 2π` (Hz), default 100 (published servo-valves: 35-250 Hz; Moog E024 on
+    /// HyQ is near 250 Hz).
+    pub spool_frequency_hz: f64,
+    /// Spool damping ratio `ζ_v`, default 0.7.
+    pub spool_damping: f64,
+    /// Dead band `d` of the spool as a fraction of its stroke (an overlapped spool), default 0 (critically
+    /// centred), < 0.5.
+    pub spool_dead_band: f64,
+    /// Saturation of the valve current, as the spool position it commands at steady state (1 = rated current =
+    /// fully open), default 1.
+    pub current_limit: f64,
+    /// Rate of the local torque servo in the joint electronics (Hz), default 2000; the plant rate must be a
+    /// whole multiple of it (SL ran this arm's motor servo at 1080 Hz; joint electronics run at kHz).
+    pub servo_rate_hz: f64,
+    /// Target bandwidth `ω_c / 2π` of the blocked joint's torque loop (Hz) from which the gains are derived,
+    /// default 30 (the 5 ms first-order valve of the `hydraulic` preset is 32 Hz; the spool at 100 Hz and the
+    /// sampling at 2 kHz lower what is achieved: measure it with the `actuator` example).
+    pub torque_bandwidth_hz: f64,
+    /// The PI zero as a fraction of `ω_c` (`K_i = integral_ratio ω_c K_p`), default 0.2; 0 is a P servo.
+    pub integral_ratio: f64,
+    /// Gain `k_v` of the load-velocity compensation, default 1 (full compensation, as Boaventura and Focchi); 0
+    /// removes it.
+    pub velocity_compensation: f64,
+    /// Substeps of the spool and pressure states per plant step, default 4.
+    pub substeps: usize,
+}
+
+impl Default for HydraulicConfig {
+    fn default() -> Self {
+        HydraulicConfig {
+            supply_pressure: 20.7e6,
+            return_pressure: 0.0,
+            bulk_modulus: 689e6,
+            laminar_pressure: 2e5,
+            leakage_fraction: 0.01,
+            stall_torque_margin: 1.5,
+            flow_margin: 1.25,
+            dead_volume_fraction: 0.5,
+            spool_frequency_hz: 100.0,
+            spool_damping: 0.7,
+            spool_dead_band: 0.0,
+            current_limit: 1.0,
+            servo_rate_hz: 2000.0,
+            torque_bandwidth_hz: 30.0,
+            integral_ratio: 0.2,
+            velocity_compensation: 1.0,
+            substeps: 4,
+        }
+    }
+}
+
+impl HydraulicConfig {
+    /// Checks every number; `plant_rate_hz` must be a whole multiple of the servo rate.
+    pub fn validate(&self, plant_rate_hz: f64) -> Result<(), SimError> {
+        let field = |name: &str, value: f64, ok: bool, need: &str| {
+            if ok && value.is_finite() {
+                Ok(())
+            } else {
+                Err(SimError::InvalidConfig(format!("plant.actuator.{name} must be {need}, got {value}")))
+            }
+        };
+        let positive = |name: &str, v: f64| field(name, v, v > 0.0, "finite and > 0");
+        positive("supply_pressure", self.supply_pressure)?;
+        field("return_pressure", self.return_pressure, self.return_pressure >= 0.0, "finite and >= 0")?;
+        if !(self.supply_pressure > self.return_pressure) {
+            return Err(SimError::InvalidConfig(format!(
+                "plant.actuator.supply_pressure ({} Pa) must be above return_pressure ({} Pa)",
+                self.supply_pressure, self.return_pressure
+            )));
+        }
+        positive("bulk_modulus", self.bulk_modulus)?;
+        positive("laminar_pressure", self.laminar_pressure)?;
+        field("leakage_fraction", self.leakage_fraction, self.leakage_fraction >= 0.0, "finite and >= 0")?;
+        positive("stall_torque_margin", self.stall_torque_margin)?;
+        positive("flow_margin", self.flow_margin)?;
+        positive("dead_volume_fraction", self.dead_volume_fraction)?;
+        positive("spool_frequency_hz", self.spool_frequency_hz)?;
+        positive("spool_damping", self.spool_damping)?;
+        field("spool_dead_band", self.spool_dead_band, (0.0..0.5).contains(&self.spool_dead_band), "in [0, 0.5)")?;
+        positive("current_limit", self.current_limit)?;
+        positive("servo_rate_hz", self.servo_rate_hz)?;
+        positive("torque_bandwidth_hz", self.torque_bandwidth_hz)?;
+        field("integral_ratio", self.integral_ratio, self.integral_ratio >= 0.0, "finite and >= 0")?;
+        field("velocity_compensation", self.velocity_compensation, self.velocity_compensation >= 0.0, "finite and >= 0")?;
+        if self.substeps == 0 {
+            return Err(SimError::InvalidConfig("plant.actuator.substeps must be at least 1, got 0".into()));
+        }
+        let ratio = plant_rate_hz / self.servo_rate_hz;
+        if !(ratio >= 1.0 - 1e-9 && (ratio - ratio.round()).abs() < 1e-9) {
+            return Err(SimError::InvalidConfig(format!(
+                "plant.actuator.servo_rate_hz {} Hz must divide the plant rate {plant_rate_hz} Hz (a whole number of \
+                 plant steps per servo period)",
+                self.servo_rate_hz
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// The constants of one joint's actuator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointHydraulics {
+    /// Displacement `D` (m³/rad): torque per load pressure.
+    pub displacement: f64,
+    /// Valve coefficient `k` (m³/s per unit opening per √Pa): `q = k a g(Δp)`.
+    pub valve_coefficient: f64,
+    /// Leakage conductance `C_l` (m³/(s Pa)).
+    pub leakage: f64,
+    /// Dead volume `V_0` of each chamber (m³).
+    pub dead_volume: f64,
+    /// Total volume `V_a + V_b` (m³), independent of the position.
+    pub total_volume: f64,
+    /// Joint range the vane sweeps (rad).
+    pub lower: f64,
+    /// Upper end of the range (rad).
+    pub upper: f64,
+    /// Proportional gain `K_p` (unit opening per N m).
+    pub kp: f64,
+    /// Integral gain `K_i` (unit opening per N m s).
+    pub ki: f64,
+}
+
+/// The signals of the hydraulic actuators now, for logs and time series.
+#[derive(Clone, Copy, Debug)]
+pub struct HydraulicSignals<'a> {
+    /// Pressure of chamber A per joint (Pa).
+    pub pressure_a: &'a [f64],
+    /// Pressure of chamber B per joint (Pa).
+    pub pressure_b: &'a [f64],
+    /// Spool position per joint (1 = fully open towards A).
+    pub spool: &'a [f64],
+}
+
+/// The hydraulic actuators of all joints with their states.
+#[derive(Clone, Debug)]
+pub(crate) struct HydraulicServo {
+    config: HydraulicConfig,
+    joints: Vec<JointHydraulics>,
+    /// Plant steps per servo period, and the steps since the last servo sample.
+    steps_per_servo: usize,
+    steps_since_servo: usize,
+    servo_period: f64,
+    /// Exact discretisation of the spool over one substep: `[x, ẋ](δ) = Φ [x, ẋ] + Γ u`.
+    spool_phi: [[f64; 2]; 2],
+    spool_gamma: [f64; 2],
+    /// `√p_tr`.
+    sqrt_laminar: f64,
+    /// States per joint.
+    spool: Vec<f64>,
+    spool_rate: Vec<f64>,
+    pressure_a: Vec<f64>,
+    pressure_b: Vec<f64>,
+    integral: Vec<f64>,
+    current: Vec<f64>,
+    /// Energy drawn from the supply, net of what the return line takes at its pressure (J), since the reset.
+    supply_energy: f64,
+    /// Times a pressure was clamped to `[p_r, p_s]` since the reset.
+    relief_events: u64,
+    /// When `Some(u)`, the servo is off and the current is held at `u` (open-loop tests).
+    #[cfg(test)]
+    pub(crate) open_loop: Option<f64>,
+}
+
+/// `g(Δp)`: `sign(Δp) √|Δp|` above `p_tr`, below it `√p_tr φ(Δp / p_tr)` with `φ(s) = (5 s - s³) / 4`, the odd
+/// cubic that matches the square root's value and slope at `|Δp| = p_tr` (so `g` is C¹, monotone, and linear
+/// with a finite laminar conductance through 0). Returns `(g, dg/dΔp)`.
+#[inline]
+fn orifice(dp: f64, laminar: f64, sqrt_laminar: f64) -> (f64, f64) {
+    let magnitude = dp.abs();
+    if magnitude >= laminar {
+        let root = magnitude.sqrt();
+        (dp.signum() * root, 0.5 / root)
+    } else {
+        let s = dp / laminar;
+        (sqrt_laminar * (5.0 * s - s * s * s) * 0.25, (5.0 - 3.0 * s * s) * 0.25 / sqrt_laminar)
+    }
+}
+
+impl HydraulicServo {
+    /// Sizes the actuators of `model`'s joints (see the module documentation).
+    pub(crate) fn new(model: &Model, plant: &PlantConfig, config: &HydraulicConfig) -> Result<Self, SimError> {
+        config.validate(plant.rate_hz)?;
+        let span = config.supply_pressure - config.return_pressure;
+        let nominal_edge = (0.5 * span).sqrt();
+        let omega_c = 2.0 * std::f64::consts::PI * config.torque_bandwidth_hz;
+        let mut joints = Vec::with_capacity(model.nv());
+        for joint in model.joints() {
+            let limits = joint.limits;
+            let effort = limits.effort * plant.torque_limit_scale;
+            let bad = |what: String| {
+                SimError::InvalidConfig(format!("the hydraulic actuator of joint '{}' {what}", joint.name))
+            };
+            if !(effort.is_finite() && effort > 0.0) {
+                return Err(bad(format!(
+                    "is sized from its effort limit, which is {effort} N m (URDF effort x torque_limit_scale)"
+                )));
+            }
+            if !(limits.velocity.is_finite() && limits.velocity > 0.0) {
+                return Err(bad(format!("sizes its valve from the velocity limit, which is {}", limits.velocity)));
+            }
+            if !(limits.lower.is_finite() && limits.upper.is_finite() && limits.upper > limits.lower) {
+                return Err(bad(format!("needs a finite joint range, got [{}, {}]", limits.lower, limits.upper)));
+            }
+            let displacement = config.stall_torque_margin * effort / span;
+            let rated_flow = config.flow_margin * displacement * limits.velocity;
+            let valve_coefficient = rated_flow / nominal_edge;
+            let leakage = config.leakage_fraction * rated_flow / span;
+            let swept = displacement * (limits.upper - limits.lower);
+            let dead_volume = config.dead_volume_fraction * swept;
+            let total_volume = 2.0 * dead_volume + swept;
+            let flow_gain = valve_coefficient * nominal_edge;
+            let kp = omega_c * total_volume / (4.0 * config.bulk_modulus * displacement * flow_gain);
+            joints.push(JointHydraulics {
+                displacement,
+                valve_coefficient,
+                leakage,
+                dead_volume,
+                total_volume,
+                lower: limits.lower,
+                upper: limits.upper,
+                kp,
+                ki: config.integral_ratio * omega_c * kp,
+            });
+        }
+        let steps_per_servo = (plant.rate_hz / config.servo_rate_hz).round() as usize;
+        let h = 1.0 / plant.rate_hz;
+        let (spool_phi, spool_gamma) = spool_discretisation(config, h / config.substeps as f64);
+        let n = joints.len();
+        Ok(HydraulicServo {
+            config: config.clone(),
+            joints,
+            steps_per_servo,
+            steps_since_servo: 0,
+            servo_period: 1.0 / config.servo_rate_hz,
+            spool_phi,
+            spool_gamma,
+            sqrt_laminar: config.laminar_pressure.sqrt(),
+            spool: vec![0.0; n],
+            spool_rate: vec![0.0; n],
+            pressure_a: vec![0.0; n],
+            pressure_b: vec![0.0; n],
+            integral: vec![0.0; n],
+            current: vec![0.0; n],
+            supply_energy: 0.0,
+            relief_events: 0,
+            #[cfg(test)]
+            open_loop: None,
+        })
+    }
+
+    /// The sized constants of every joint.
+    pub(crate) fn joints(&self) -> &[JointHydraulics] {
+        &self.joints
+    }
+
+    /// The signals now.
+    pub(crate) fn signals(&self) -> HydraulicSignals<'_> {
+        HydraulicSignals { pressure_a: &self.pressure_a, pressure_b: &self.pressure_b, spool: &self.spool }
+    }
+
+    /// Energy drawn from the supply since the reset, net of the return line's (J).
+    pub(crate) fn supply_energy(&self) -> f64 {
+        self.supply_energy
+    }
+
+    /// How often the relief or anti-cavitation valves acted since the reset.
+    pub(crate) fn relief_events(&self) -> u64 {
+        self.relief_events
+    }
+
+    /// The energy stored in the compressed oil at joint positions `q` (J): `Σ V (p - p_r)² / (2 β)`.
+    pub(crate) fn stored_energy(&self, q: &[f64]) -> f64 {
+        let c = &self.config;
+        (0..self.joints.len())
+            .map(|i| {
+                let (va, vb) = self.volumes(i, q[i]);
+                let (pa, pb) = (self.pressure_a[i] - c.return_pressure, self.pressure_b[i] - c.return_pressure);
+                (va * pa * pa + vb * pb * pb) / (2.0 * c.bulk_modulus)
+            })
+            .sum()
+    }
+
+    /// The chamber volumes of joint `i` at position `q` (m³), never below a tenth of the dead volume (beyond the
+    /// joint limits the limit spring acts, not the vane's end stop).
+    #[inline]
+    fn volumes(&self, i: usize, q: f64) -> (f64, f64) {
+        let j = &self.joints[i];
+        let floor = 0.1 * j.dead_volume;
+        ((j.dead_volume + j.displacement * (q - j.lower)).max(floor), (j.dead_volume + j.displacement * (j.upper - q)).max(floor))
+    }
+
+    /// The steady state delivering `tau` at rest: load pressure `τ / D` split symmetrically about the mean of
+    /// supply and return, the spool open just enough to pass the leakage, the integrator holding that opening.
+    pub(crate) fn reset(&mut self, _q: &[f64], _v: &[f64], tau: &mut [f64]) {
+        let c = &self.config;
+        let mean = 0.5 * (c.supply_pressure + c.return_pressure);
+        for i in 0..self.joints.len() {
+            let j = self.joints[i];
+            let load = (tau[i] / j.displacement).clamp(c.return_pressure - c.supply_pressure, c.supply_pressure - c.return_pressure);
+            let (pa, pb) = (mean + 0.5 * load, mean - 0.5 * load);
+            self.pressure_a[i] = pa;
+            self.pressure_b[i] = pb;
+            // Leakage A -> B must be replaced: into A from supply and out of B to return when it is positive.
+            let leak = j.leakage * (pa - pb);
+            let edge = if leak >= 0.0 {
+                0.5 * (orifice(c.supply_pressure - pa, c.laminar_pressure, self.sqrt_laminar).0
+                    + orifice(pb - c.return_pressure, c.laminar_pressure, self.sqrt_laminar).0)
+            } else {
+                0.5 * (orifice(pa - c.return_pressure, c.laminar_pressure, self.sqrt_laminar).0
+                    + orifice(c.supply_pressure - pb, c.laminar_pressure, self.sqrt_laminar).0)
+            };
+            let opening = if edge > 0.0 { (leak / (j.valve_coefficient * edge)).clamp(-1.0, 1.0) } else { 0.0 };
+            let x = opening.signum() * (opening.abs() * (1.0 - c.spool_dead_band) + c.spool_dead_band);
+            let x = if opening == 0.0 { 0.0 } else { x };
+            self.spool[i] = x;
+            self.spool_rate[i] = 0.0;
+            self.integral[i] = x;
+            self.current[i] = x;
+            tau[i] = j.displacement * (pa - pb);
+        }
+        self.steps_since_servo = 0;
+        self.supply_energy = 0.0;
+        self.relief_events = 0;
+    }
+
+    /// The servo's valve current for joint `i` from the torque command `command`, the measured load torque and
+    /// the joint speed `v` (sampled once per servo period, held in between).
+    fn servo(&mut self, i: usize, command: f64, v: f64) -> f64 {
+        let c = &self.config;
+        let j = self.joints[i];
+        let (pa, pb) = (self.pressure_a[i], self.pressure_b[i]);
+        let error = command - j.displacement * (pa - pb);
+        let limit = c.current_limit;
+        // Load-velocity compensation: the opening that passes D v at the present edge drops.
+        let load_flow = j.displacement * v;
+        let edge = if load_flow >= 0.0 {
+            0.5 * (orifice(c.supply_pressure - pa, c.laminar_pressure, self.sqrt_laminar).0
+                + orifice(pb - c.return_pressure, c.laminar_pressure, self.sqrt_laminar).0)
+        } else {
+            0.5 * (orifice(pa - c.return_pressure, c.laminar_pressure, self.sqrt_laminar).0
+                + orifice(c.supply_pressure - pb, c.laminar_pressure, self.sqrt_laminar).0)
+        };
+        let compensation = c.velocity_compensation * load_flow / (j.valve_coefficient * edge.max(self.sqrt_laminar));
+        // PI with the integrator clamped to the current range (anti-windup).
+        self.integral[i] = (self.integral[i] + j.ki * error * self.servo_period).clamp(-limit, limit);
+        (j.kp * error + self.integral[i] + compensation).clamp(-limit, limit)
+    }
+
+    /// Advances every joint's actuator over one plant step `h` of the joint from `(q0, v0)` to `(q1, v1)` under
+    /// the held torque `command`; writes the delivered torque into `tau`.
+    pub(crate) fn advance(&mut self, h: f64, command: &[f64], (q0, v0): (&[f64], &[f64]), (q1, v1): (&[f64], &[f64]), tau: &mut [f64]) {
+        if self.steps_since_servo == 0 {
+            for i in 0..self.joints.len() {
+                self.current[i] = self.servo(i, command[i], v0[i]);
+                #[cfg(test)]
+                if let Some(u) = self.open_loop {
+                    self.current[i] = u;
+                }
+            }
+        }
+        self.steps_since_servo = (self.steps_since_servo + 1) % self.steps_per_servo;
+        let m = self.config.substeps;
+        let delta = h / m as f64;
+        let c = &self.config;
+        let (ps, pr, beta, laminar, dead_band) =
+            (c.supply_pressure, c.return_pressure, c.bulk_modulus, c.laminar_pressure, c.spool_dead_band);
+        let sqrt_laminar = self.sqrt_laminar;
+        let (phi, gamma) = (self.spool_phi, self.spool_gamma);
+        let mut supply_power_sum = 0.0;
+        for i in 0..self.joints.len() {
+            let j = self.joints[i];
+            let u = self.current[i];
+            let (mut x, mut xd, mut pa, mut pb) = (self.spool[i], self.spool_rate[i], self.pressure_a[i], self.pressure_b[i]);
+            for s in 0..m {
+                let f = (s as f64 + 0.5) / m as f64;
+                let q = q0[i] + f * (q1[i] - q0[i]);
+                let v = v0[i] + f * (v1[i] - v0[i]);
+                // Spool: exact for the held current, then the mechanical stop.
+                let (xn, xdn) = (phi[0][0] * x + phi[0][1] * xd + gamma[0] * u, phi[1][0] * x + phi[1][1] * xd + gamma[1] * u);
+                x = xn.clamp(-1.0, 1.0);
+                xd = if x != xn { 0.0 } else { xdn };
+                let opening = x.signum() * (x.abs() - dead_band).max(0.0) / (1.0 - dead_band);
+                let ka = j.valve_coefficient * opening.abs();
+                // Flows into A and B and their slopes in p_a, p_b; the supply flow for the energy account.
+                let (qa, dqa, qb, dqb, from_supply, to_return) = if opening >= 0.0 {
+                    let (ga, dga) = orifice(ps - pa, laminar, sqrt_laminar);
+                    let (gb, dgb) = orifice(pb - pr, laminar, sqrt_laminar);
+                    (ka * ga, -ka * dga, -ka * gb, -ka * dgb, ka * ga, ka * gb)
+                } else {
+                    let (ga, dga) = orifice(pa - pr, laminar, sqrt_laminar);
+                    let (gb, dgb) = orifice(ps - pb, laminar, sqrt_laminar);
+                    (-ka * ga, -ka * dga, ka * gb, -ka * dgb, ka * gb, ka * ga)
+                };
+                let (va, vb) = self.volumes(i, q);
+                let (ca, cb) = (beta / va, beta / vb);
+                let load_flow = j.displacement * v;
+                let leak = j.leakage * (pa - pb);
+                let fa = ca * (qa - load_flow - leak);
+                let fb = cb * (qb + load_flow + leak);
+                // Linearly implicit Euler: (I - δ J) Δp = δ f.
+                let (jaa, jab) = (ca * (dqa - j.leakage), ca * j.leakage);
+                let (jba, jbb) = (cb * j.leakage, cb * (dqb - j.leakage));
+                let (m11, m12, m21, m22) = (1.0 - delta * jaa, -delta * jab, -delta * jba, 1.0 - delta * jbb);
+                let det = m11 * m22 - m12 * m21;
+                let dpa = delta * (m22 * fa - m12 * fb) / det;
+                let dpb = delta * (m11 * fb - m21 * fa) / det;
+                let (na, nb) = (pa + dpa, pb + dpb);
+                pa = na.clamp(pr, ps);
+                pb = nb.clamp(pr, ps);
+                self.relief_events += u64::from(pa != na) + u64::from(pb != nb);
+                supply_power_sum += ps * from_supply - pr * to_return;
+            }
+            self.spool[i] = x;
+            self.spool_rate[i] = xd;
+            self.pressure_a[i] = pa;
+            self.pressure_b[i] = pb;
+            tau[i] = j.displacement * (pa - pb);
+        }
+        self.supply_energy += supply_power_sum * delta;
+    }
+}
+
+/// `Φ = e^{A δ}`, `Γ = ∫₀^δ e^{A s} ds B` of the spool `ẍ = ω² (u - x) - 2 ζ ω ẋ`, from the exponential of the
+/// augmented matrix `[[A, B], [0, 0]] δ`.
+fn spool_discretisation(config: &HydraulicConfig, delta: f64) -> ([[f64; 2]; 2], [f64; 2]) {
+    let w = 2.0 * std::f64::consts::PI * config.spool_frequency_hz;
+    let z = config.spool_damping;
+    let augmented = Matrix3::new(0.0, 1.0, 0.0, -w * w, -2.0 * z * w, w * w, 0.0, 0.0, 0.0) * delta;
+    let e = augmented.exp();
+    ([[e[(0, 0)], e[(0, 1)]], [e[(1, 0)], e[(1, 1)]]], [e[(0, 2)], e[(1, 2)]])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuator::ActuatorConfig;
+    use crate::plant::{JointLimitMode, NativePlant, Plant};
+
+    /// One revolute joint about the vertical (no gravity torque), inertia `izz` (kg m²) about it.
+    fn one_joint(izz: f64, range: f64) -> Model {
+        Model::from_urdf_str(&format!(
+            r#"<robot name="one"><link name="base"/>
+            <link name="arm"><inertial><origin xyz="0 0 0"/><mass value="1"/>
+              <inertia ixx="{izz}" iyy="{izz}" izz="{izz}" ixy="0" ixz="0" iyz="0"/></inertial></link>
+            <joint name="j" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+              <limit lower="-{range}" upper="{range}" effort="50" velocity="3"/></joint></robot>"#
+        ))
+        .unwrap()
+    }
+
+    fn plant_config(hydraulic: HydraulicConfig) -> PlantConfig {
+        PlantConfig {
+            actuator: ActuatorConfig::Hydraulic(hydraulic),
+            valve_time_constant: 0.0,
+            friction_scale: 0.0,
+            joint_limits: JointLimitMode::Off,
+            ..PlantConfig::default()
+        }
+    }
+
+    fn servo_of(plant: &mut NativePlant) -> &mut HydraulicServo {
+        match &mut plant.actuator {
+            crate::actuator::Actuator::Hydraulic(h) => h.as_mut(),
+            _ => unreachable!("a hydraulic plant"),
+        }
+    }
+
+    #[test]
+    fn the_orifice_flow_is_continuous_and_smooth_through_zero_and_the_laminar_edge() {
+        let (laminar, root) = (2e5, 2e5f64.sqrt());
+        let g = |dp: f64| orifice(dp, laminar, root);
+        // Odd, 0 at 0, finite slope there (no singular derivative at Δp = 0).
+        assert_eq!(g(0.0).0, 0.0);
+        for dp in [1e-9, 1.0, 1e3, 1e5, 1.9e5, 3e5, 1e7] {
+            assert_eq!(g(-dp).0, -g(dp).0);
+            assert!(g(dp).1 > 0.0 && g(dp).1.is_finite());
+        }
+        let eps = 1e-3;
+        assert!((g(eps).0 - g(-eps).0).abs() < 1e-5, "continuous at 0");
+        // Value and slope match across the laminar edge.
+        let (below, above) = (g(laminar * (1.0 - 1e-12)), g(laminar * (1.0 + 1e-12)));
+        assert!((below.0 - above.0).abs() < 1e-6 * above.0, "{below:?} {above:?}");
+        assert!((below.1 - above.1).abs() < 1e-6 * above.1, "{below:?} {above:?}");
+        // The turbulent law far from the edge.
+        assert!((g(1e7).0 - 1e7f64.sqrt()).abs() < 1e-9);
+        // Monotone everywhere (finite differences).
+        let mut last = g(-2e6).0;
+        for k in -1999..=2000 {
+            let now = g(k as f64 * 1e3).0;
+            assert!(now > last);
+            last = now;
+        }
+    }
+
+    #[test]
+    fn the_linearised_natural_frequency_is_the_textbook_one() {
+        // Centred spool (current held at 0), equal pressures at rest, a small initial load pressure: the
+        // joint and the oil column oscillate at ω_h = √(4 β D² / (V_t J)).
+        for (izz, beta) in [(0.05, 689e6), (0.5, 689e6), (0.05, 1.6e9)] {
+            let config = HydraulicConfig { bulk_modulus: beta, leakage_fraction: 0.0, ..HydraulicConfig::default() };
+            let mut plant = NativePlant::new(one_joint(izz, 1.0), plant_config(config.clone())).unwrap();
+            plant.reset(&[0.0], &[0.0], &[0.5]).unwrap();
+            servo_of(&mut plant).open_loop = Some(0.0);
+            let j = servo_of(&mut plant).joints()[0];
+            let omega = (4.0 * beta * j.displacement * j.displacement / (j.total_volume * izz)).sqrt();
+            // Zero crossings of the delivered torque over about 10 periods.
+            let h = plant.step_size();
+            let periods = 10.0 * 2.0 * std::f64::consts::PI / omega;
+            let (mut crossings, mut last) = (Vec::new(), plant.applied_torque()[0]);
+            for k in 1..=(periods / h).ceil() as usize {
+                plant.advance(&[0.0], h).unwrap();
+                let now = plant.applied_torque()[0];
+                if last > 0.0 && now <= 0.0 {
+                    crossings.push((k as f64 - now / (now - last)) * h);
+                }
+                last = now;
+            }
+            assert!(crossings.len() >= 8, "{} crossings", crossings.len());
+            let measured = 2.0 * std::f64::consts::PI * (crossings.len() - 1) as f64 / (crossings[crossings.len() - 1] - crossings[0]);
+            assert!((measured / omega - 1.0).abs() < 0.05, "J = {izz}, β = {beta}: ω {measured} vs ω_h {omega}");
+        }
+    }
+
+    #[test]
+    fn pressures_stay_between_return_and_supply_and_nothing_is_nan() {
+        let config = HydraulicConfig::default();
+        let (ps, pr) = (config.supply_pressure, config.return_pressure);
+        // A blocked joint (a huge inertia) under saturating commands of alternating sign: the valve alone keeps
+        // the pressures in range, the relief valves never act.
+        let mut blocked = NativePlant::new(one_joint(1e6, 1.0), plant_config(config.clone())).unwrap();
+        blocked.reset(&[0.0], &[0.0], &[0.0]).unwrap();
+        for k in 0..200 {
+            let command = if (k / 20) % 2 == 0 { 1e6 } else { -1e6 };
+            blocked.advance(&[command], 0.002).unwrap();
+            let s = blocked.hydraulic().unwrap();
+            assert!((pr..=ps).contains(&s.pressure_a[0]) && (pr..=ps).contains(&s.pressure_b[0]), "{s:?}");
+        }
+        assert_eq!(blocked.hydraulic_relief_events(), Some(0));
+        // Moving joints: every valve current and every speed up to the limit, open loop; and saturating
+        // closed-loop commands that reverse a fast joint.
+        for u in [-1.0, -0.5, -1e-3, 0.0, 1e-3, 0.5, 1.0] {
+            for v in [-3.0, -1.0, 0.0, 1.0, 3.0] {
+                let mut plant = NativePlant::new(one_joint(0.05, 1.0), plant_config(config.clone())).unwrap();
+                plant.reset(&[0.0], &[v], &[0.0]).unwrap();
+                servo_of(&mut plant).open_loop = Some(u);
+                for _ in 0..100 {
+                    plant.advance(&[0.0], 0.002).unwrap();
+                    let s = plant.hydraulic().unwrap();
+                    let (pa, pb) = (s.pressure_a[0], s.pressure_b[0]);
+                    assert!(pa.is_finite() && pb.is_finite() && plant.q()[0].is_finite() && plant.v()[0].is_finite());
+                    assert!((pr..=ps).contains(&pa) && (pr..=ps).contains(&pb), "u {u} v {v}: {pa} {pb}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_supply_delivers_at_least_the_mechanical_work() {
+        // The default arm under gravity compensation plus large, fast torque swings for 2 s.
+        let robot = crate::Robot::default_arm();
+        let config = PlantConfig { friction_scale: 0.0, ..plant_config(HydraulicConfig::default()) };
+        let mut plant = NativePlant::new(robot.model.clone(), config).unwrap();
+        let mut data = taskspace_dynamics::Data::new(&robot.model);
+        let hold = taskspace_dynamics::gravity(&robot.model, &mut data, &robot.rest).unwrap().as_slice().to_vec();
+        plant.reset(&robot.rest, &[0.0; 7], &hold).unwrap();
+        let stored0 = plant.hydraulic_stored_energy().unwrap();
+        let h = plant.step_size();
+        let (mut work, mut command) = (0.0, vec![0.0; 7]);
+        for k in 0..4000 {
+            let t = k as f64 * h;
+            let g = taskspace_dynamics::gravity(&robot.model, &mut data, plant.q()).unwrap();
+            for i in 0..7 {
+                command[i] = g[i] + 8.0 * (2.0 * std::f64::consts::PI * (1.0 + i as f64) * t).sin();
+            }
+            let (q0, tau) = (plant.q().to_vec(), plant.applied_torque().to_vec());
+            plant.advance(&command, h).unwrap();
+            work += (0..7).map(|i| tau[i] * (plant.q()[i] - q0[i])).sum::<f64>();
+        }
+        let supplied = plant.hydraulic_supply_energy().unwrap();
+        let stored = plant.hydraulic_stored_energy().unwrap() - stored0;
+        assert!(work.abs() > 1.0, "the run does work: {work} J");
+        assert!(supplied >= work + stored, "supplied {supplied} J, mechanical work {work} J, stored {stored} J");
+    }
+
+    #[test]
+    fn bad_parameters_are_clear_errors() {
+        let model = one_joint(0.05, 1.0);
+        let expect = |config: PlantConfig, needle: &str| {
+            let err = NativePlant::new(model.clone(), config).err().expect("an error").to_string();
+            assert!(err.contains(needle), "'{err}' does not name '{needle}'");
+        };
+        let h = HydraulicConfig::default;
+        expect(plant_config(HydraulicConfig { bulk_modulus: 0.0, ..h() }), "plant.actuator.bulk_modulus");
+        expect(plant_config(HydraulicConfig { bulk_modulus: f64::NAN, ..h() }), "plant.actuator.bulk_modulus");
+        expect(plant_config(HydraulicConfig { stall_torque_margin: -1.0, ..h() }), "plant.actuator.stall_torque_margin");
+        expect(plant_config(HydraulicConfig { supply_pressure: 1e5, return_pressure: 2e5, ..h() }), "must be above return_pressure");
+        expect(plant_config(HydraulicConfig { servo_rate_hz: 3000.0, ..h() }), "plant.actuator.servo_rate_hz 3000 Hz must divide the plant rate 2000 Hz");
+        expect(plant_config(HydraulicConfig { servo_rate_hz: 4000.0, ..h() }), "must divide the plant rate");
+        expect(plant_config(HydraulicConfig { substeps: 0, ..h() }), "plant.actuator.substeps");
+        expect(plant_config(HydraulicConfig { spool_dead_band: 0.5, ..h() }), "plant.actuator.spool_dead_band");
+        expect(PlantConfig { valve_time_constant: 0.005, ..plant_config(h()) }, "valve_time_constant must be 0");
+        expect(PlantConfig { torque_limit_scale: f64::INFINITY, ..plant_config(h()) }, "joint 'j' is sized from its effort limit");
+        // A misspelt field is refused by name.
+        let json = r#"{"kind": "hydraulic", "bulk_modulu": 1e9}"#;
+        let err = serde_json::from_str::<ActuatorConfig>(json).unwrap_err().to_string();
+        assert!(err.contains("bulk_modulu"), "{err}");
+        let ok: ActuatorConfig = serde_json::from_str(r#"{"kind": "hydraulic", "bulk_modulus": 1e9}"#).unwrap();
+        assert_eq!(ok, ActuatorConfig::Hydraulic(HydraulicConfig { bulk_modulus: 1e9, ..h() }));
+    }
+
+    #[test]
+    fn runs_are_deterministic() {
+        let run = || {
+            let mut plant = NativePlant::new(one_joint(0.05, 1.0), plant_config(HydraulicConfig::default())).unwrap();
+            plant.reset(&[0.0], &[0.0], &[0.0]).unwrap();
+            for k in 0..500 {
+                plant.advance(&[10.0 * (k as f64 * 0.05).sin()], 0.002).unwrap();
+            }
+            (plant.q()[0], plant.applied_torque()[0], plant.hydraulic_supply_energy())
+        };
+        assert_eq!(run(), run());
+    }
+}

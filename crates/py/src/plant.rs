@@ -105,7 +105,7 @@ impl PyPlant {
         let n = r.model.nv();
         let frame = r.model.frame_id(&r.task_frame).map_err(|e| crate::errors::dynamics_error("Plant", &e))?;
         let plant = build_plant(r, &condition).map_err(|e| sim_error("Plant", &e))?;
-        let sensors = Sensors::new(condition.sensors.clone(), n, sensor_seed(seed)).map_err(|e| sim_error("Plant", &e))?;
+        let sensors = Sensors::for_model(condition.sensors.clone(), &r.model, sensor_seed(seed)).map_err(|e| sim_error("Plant", &e))?;
         let state = State { plant, sensors, truth: Data::new(&r.model), last_read: None };
         let this = PyPlant { state: Mutex::new(state), robot, condition, seed, n, frame, controller_model: OnceLock::new() };
         this.reset(py, None, None, None)?;
@@ -122,7 +122,7 @@ impl PyPlant {
         let q = self.vector(f, "q", q)?.unwrap_or_else(|| robot.rest.clone());
         let v = self.vector(f, "v", v)?.unwrap_or_else(|| vec![0.0; self.n]);
         let tau = self.vector(f, "tau", tau)?;
-        let sensors = Sensors::new(self.condition.sensors.clone(), self.n, sensor_seed(self.seed)).map_err(|e| sim_error(f, &e))?;
+        let sensors = Sensors::for_model(self.condition.sensors.clone(), &robot.model, sensor_seed(self.seed)).map_err(|e| sim_error(f, &e))?;
         self.with("reset", |s| {
             let tau = match tau {
                 Some(t) => t,

@@ -8,7 +8,7 @@
 //! cargo run --release --example actuator -- --joint 0 --speed 0.5 --json joint0.json
 //! ```
 //!
-//! Python: `taskspace.characterise_actuator(joint, ...)` returns the same and `taskspace.plot_bode` draws it.
+//! `--json` writes the Bode data (frequency, magnitude, phase) and the step responses for plotting.
 
 use std::process::ExitCode;
 

@@ -6,6 +6,7 @@
 //! cargo run --release --example actuator -- --joint 3
 //! cargo run --release --example actuator -- --joint all --condition hydraulic
 //! cargo run --release --example actuator -- --joint 0 --speed 0.5 --json joint0.json
+//! cargo run --release --example actuator -- --robot panda     # the actuators sized for another arm
 //! ```
 //!
 //! `--json` writes the Bode data (frequency, magnitude, phase) and the step responses for plotting.
@@ -13,9 +14,12 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use taskspace::sim::{characterise, BenchConfig, Characterisation, Condition, Load, Robot};
+use taskspace::sim::{characterise, BenchConfig, Characterisation, Condition, Load};
 
-/// Torque step response and closed-loop torque bandwidth of a joint actuator of the default arm.
+#[path = "common/robot_args.rs"]
+mod robot_args;
+
+/// Torque step response and closed-loop torque bandwidth of a joint actuator of the default arm (or any robot).
 #[derive(Parser, Debug)]
 #[command(version, about, long_about = None)]
 struct Args {
@@ -34,6 +38,8 @@ struct Args {
     /// Write the measurements (step responses and Bode data) as JSON.
     #[arg(long)]
     json: Option<std::path::PathBuf>,
+    #[command(flatten)]
+    robot: robot_args::RobotArgs,
 }
 
 fn hz(c: &Characterisation) -> String {
@@ -45,7 +51,7 @@ fn hz(c: &Characterisation) -> String {
 }
 
 fn run(args: &Args) -> Result<(), String> {
-    let robot = Robot::default_arm();
+    let robot = args.robot.robot().map_err(|e| e.to_string())?;
     let condition = Condition::preset(&args.condition).map_err(|e| e.to_string())?;
     let n = robot.model.nv();
     let joints: Vec<usize> = if args.joint == "all" {
@@ -57,8 +63,9 @@ fn run(args: &Args) -> Result<(), String> {
     };
     let bench = BenchConfig { amplitude: args.amplitude, ..BenchConfig::default() };
     println!(
-        "Torque loop of the `{}` actuator, amplitude {} of the effort limit, chirp {}-{} Hz over {} s\n",
-        args.condition, args.amplitude, bench.start_hz, bench.end_hz, bench.duration
+        "Torque loop of the `{}` actuator on {}, amplitude {} of the effort limit, chirp {}-{} Hz over {} s\n",
+        args.condition,
+        robot.name, args.amplitude, bench.start_hz, bench.end_hz, bench.duration
     );
     let speed_column = args.speed.map(|s| format!(" driven at {s} q̇_max: bandwidth (Hz) |")).unwrap_or_default();
     println!(

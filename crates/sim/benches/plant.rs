@@ -14,7 +14,7 @@
 //!   `advance(&zeros, 0.0005)`, with the 5 ms valve lag, the URDF friction, saturation and the limit springs):
 //!   what those terms add to the MuJoCo-like step.
 //! - `{sarcos,panda}/step_rk4_sarcos`: the same step with the plant of `Condition::sarcos()`: the electro-hydraulic
-//!   servo (4 pressure substeps, the servo every step) instead of the first-order valve. The budget is
+//!   servo (2 pressure substeps, the servo every step) instead of the first-order valve. The budget is
 //!   at most 2x `step_rk4_hydraulic`.
 //! - `experiment/khatib_fast_hydraulic`: `run_experiment` of Khatib's law on the fast (2 s) figure-8 under
 //!   `Condition::hydraulic()` on the default arm, seed 1: one of the 24 runs of the figure-8 table.

@@ -4,9 +4,10 @@
 //! joints locked), or driven through its range at a constant speed by the rest of the machine.
 //!
 //! Any actuator of [`crate::actuator`] can be measured (the first-order valve of 5 ms shows its 32 Hz). The
-//! joint's load is integrated with the plant's step `h` by semi-implicit Euler, `v += h τ / J`, `q += h v`
-//! (no gravity or friction: the bench isolates the actuator), and the actuator advances over each step's joint
-//! motion exactly as inside the plants.
+//! joint's load is integrated with the plant's step `h` by semi-implicit Euler on the step's mean torque,
+//! `v += h (τ_0 + ρ h / 2) / J`, `q += h v`, with `ρ` the torque rate the actuator predicts over the step as
+//! in the native plant's RK4 stages (no gravity or friction: the bench isolates the actuator), and the
+//! actuator advances over each step's joint motion exactly as inside the plants.
 //!
 //! Frequency response: a logarithmic chirp `τ_cmd = τ_0 + A cos φ(t)`, `φ̇ = 2π f_0 (f_1 / f_0)^{t / T}` (the
 //! cosine, whose integral has no mean, so a free inertia does not drift away), and
@@ -224,7 +225,10 @@ pub fn characterise(model: &Model, plant: &PlantConfig, q: &[f64], joint: usize,
         phase_deg.push(p);
     }
     let cut = std::f64::consts::FRAC_1_SQRT_2;
-    let bandwidth_hz = (1..frequency_hz.len()).find(|&k| magnitude[k] < cut && magnitude[k - 1] >= cut).map(|k| {
+    // The first frequency below the cut; none if the magnitude starts below it (a resonance further up that
+    // lifts it above the cut again is not a bandwidth).
+    let first_below = magnitude.iter().position(|&m| m < cut).filter(|&k| k > 0);
+    let bandwidth_hz = first_below.map(|k| {
         let (a, b) = (magnitude[k - 1], magnitude[k]);
         let s = (a - cut) / (a - b);
         (frequency_hz[k - 1].ln() + s * (frequency_hz[k].ln() - frequency_hz[k - 1].ln())).exp()
@@ -282,7 +286,11 @@ impl Bench<'_> {
             match self.load {
                 Load::Blocked => {}
                 Load::Inertia { .. } => {
-                    v[i] += self.h * tau[i] / self.inertia;
+                    // The step's mean torque, as the native plant's RK4 stages receive it: the actuator's
+                    // prediction over the step (the hydraulic servo's impulse, the valve's lag), τ_0 + ρ h / 2.
+                    self.actuator.begin_step(self.h, &held, &q, &v);
+                    let (_, rate) = self.actuator.stage(i, held[i], tau[i], v[i]);
+                    v[i] += self.h * (tau[i] + 0.5 * self.h * rate) / self.inertia;
                     q[i] += self.h * v[i];
                 }
                 Load::Driven { speed } => q[i] += self.h * speed,
@@ -329,23 +337,33 @@ mod tests {
     }
 
     #[test]
-    fn the_torque_servo_follows_a_slow_command_and_its_bandwidth_falls_with_the_load_speed() {
+    fn the_torque_servo_follows_a_slow_command_and_the_load_speed_takes_its_bandwidth_without_compensation() {
         let robot = Robot::default_arm();
-        let plant = hydraulic();
+        let with_compensation = |k_v| PlantConfig {
+            actuator: ActuatorConfig::Hydraulic(HydraulicConfig { velocity_compensation: k_v, ..HydraulicConfig::default() }),
+            valve_time_constant: 0.0,
+            ..PlantConfig::default()
+        };
+        let bench = BenchConfig { amplitude: 0.2, start_hz: 1.0, end_hz: 100.0, ..BenchConfig::default() };
         for joint in [0, 3, 6] {
-            let bench = BenchConfig { amplitude: 0.2, start_hz: 1.0, end_hz: 100.0, ..BenchConfig::default() };
-            let blocked = characterise(&robot.model, &plant, &robot.rest, joint, Load::Blocked, &bench).unwrap();
+            let blocked = characterise(&robot.model, &hydraulic(), &robot.rest, joint, Load::Blocked, &bench).unwrap();
             // A slow (1 Hz) command is followed within 2 % in magnitude and 5 degrees in phase.
             assert!((blocked.magnitude[0] - 1.0).abs() < 0.02, "joint {joint}: |G(1 Hz)| = {}", blocked.magnitude[0]);
             assert!(blocked.phase_deg[0].abs() < 5.0, "joint {joint}: phase {}", blocked.phase_deg[0]);
-            let vmax = robot.model.joints()[joint].limits.velocity;
-            let mut last = blocked.bandwidth_hz.expect("a finite bandwidth");
-            for fraction in [0.4, 0.8] {
-                let moving = characterise(&robot.model, &plant, &robot.rest, joint, Load::Driven { speed: fraction * vmax }, &bench).unwrap();
-                let bw = moving.bandwidth_hz.expect("a finite bandwidth");
-                assert!(bw < last, "joint {joint} at {fraction} of its speed limit: {bw} Hz, slower: {last} Hz");
-                last = bw;
-            }
+            let blocked = blocked.bandwidth_hz.expect("a finite bandwidth");
+            // Driven at 0.8 of its speed limit, the piston's flow D q̇ is one the torque loop must supply: without
+            // the load-velocity compensation the loop loses most of its bandwidth (measured at most 17 Hz against
+            // 63-67 Hz blocked); with it the joint keeps at least half (34-82 Hz).
+            let speed = 0.8 * robot.model.joints()[joint].limits.velocity;
+            let driven = |k_v| {
+                let c = characterise(&robot.model, &with_compensation(k_v), &robot.rest, joint, Load::Driven { speed }, &bench).unwrap();
+                // No crossing: below -3 dB from the first frequency on, or above it over the whole band.
+                let fallback = if c.magnitude[0] < std::f64::consts::FRAC_1_SQRT_2 { 0.0 } else { f64::INFINITY };
+                c.bandwidth_hz.unwrap_or(fallback)
+            };
+            let (bare, compensated) = (driven(0.0), driven(1.0));
+            assert!(bare < blocked / 3.0, "joint {joint}: {bare} Hz driven without compensation, {blocked} Hz blocked");
+            assert!(compensated > blocked / 2.0, "joint {joint}: {compensated} Hz driven with compensation, {blocked} Hz blocked");
         }
     }
 

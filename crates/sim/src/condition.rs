@@ -114,7 +114,7 @@ impl Condition {
             name: "ideal".into(),
             control_rate_hz: 500.0,
             plant: PlantConfig {
-                actuator: ActuatorConfig::Valve,
+                actuator: ActuatorConfig::Valve {},
                 integrator: Integrator::Rk4,
                 rate_hz: 2000.0,
                 valve_time_constant: 0.0,

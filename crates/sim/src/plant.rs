@@ -13,8 +13,9 @@
 //!                                                                       τ = sat(τ_cmd) if T_v = 0)
 //! ```
 //!
-//! The hydraulic servo's torque is held over a plant step and its states (spool, chamber pressures) advance
-//! after the rigid-body step over the joint motion of that step (see [`crate::actuator`]).
+//! With the hydraulic servo, RK4 carries the servo's torque predicted from the step's start through its
+//! stages, and the servo's states (spool, chamber pressures) advance after the rigid-body step over the joint
+//! motion of that step, their torque replacing the prediction (see [`crate::actuator`]).
 //!
 //! Forward dynamics is the articulated body algorithm. On the 7-DOF arms it is 5 to 8 % faster than CRBA with
 //! the sparse Cholesky solve (Panda: 1015 against 1099 ns in one run of `scripts/bench-vs-pinocchio.sh`; default
@@ -64,12 +65,12 @@ pub enum JointLimitMode {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlantConfig {
-    /// The actuator model, default the first-order valve of `valve_time_constant` (see [`crate::actuator`]).
-    pub actuator: ActuatorConfig,
     /// Integrator, default RK4.
     pub integrator: Integrator,
     /// Plant integration rate in Hz, default 2000 (a multiple of the control rate is required).
     pub rate_hz: f64,
+    /// The actuator model, default the first-order valve of `valve_time_constant` (see [`crate::actuator`]).
+    pub actuator: ActuatorConfig,
     /// Valve time constant `T_v` in seconds, default 0.005 (5 ms; the closed torque loop of the hydraulic arm
     /// is slower than the 0.6 ms of a 250 Hz valve, see `shared/notes/sarcos-master-arm.md`). 0 means no lag.
     /// With RK4 it must be 0 or at least the plant step `1 / rate_hz` (RK4 on the lag is unstable from
@@ -88,9 +89,9 @@ pub struct PlantConfig {
 impl Default for PlantConfig {
     fn default() -> Self {
         PlantConfig {
-            actuator: ActuatorConfig::Valve,
             integrator: Integrator::Rk4,
             rate_hz: 2000.0,
+            actuator: ActuatorConfig::Valve {},
             valve_time_constant: 0.005,
             friction_scale: 1.0,
             coulomb_smoothing: 0.05,
@@ -113,7 +114,8 @@ impl PlantConfig {
         let h = 1.0 / self.rate_hz;
         if self.integrator == Integrator::Rk4 && self.valve_time_constant > 0.0 && self.valve_time_constant < h * (1.0 - 1e-9) {
             return Err(SimError::InvalidConfig(format!(
-                "plant valve_time_constant {} s is below the RK4 plant step {h} s, where RK4 is inaccurate and, from                  2.78 steps a time constant, unstable: raise plant rate_hz to at least {} Hz, or use 0 for no lag",
+                "plant valve_time_constant {} s is below the RK4 plant step {h} s, where RK4 is inaccurate (and unstable \
+                 from h / T_v = 2.78): raise plant rate_hz to at least {} Hz, or use 0 for no lag",
                 self.valve_time_constant,
                 1.0 / self.valve_time_constant
             )));
@@ -271,6 +273,7 @@ impl NativePlant {
                 self.finish_actuator_step(h, false);
             }
             Integrator::Rk4 => {
+                self.actuator.begin_step(h, self.command.as_slice(), self.q.as_slice(), self.v.as_slice());
                 self.derivative(0, State::Current)?;
                 self.midpoint(0, 0.5 * h);
                 self.derivative(1, State::Mid)?;
@@ -348,7 +351,7 @@ impl NativePlant {
         };
         let s = &mut stages[stage];
         for i in 0..q.len() {
-            let (delivered, rate) = actuator.stage(command[i], tau[i]);
+            let (delivered, rate) = actuator.stage(i, command[i], tau[i], v[i]);
             net[i] = j.net_torque(config, model, i, q[i], v[i], delivered, *time)?;
             s.dtau[i] = rate;
         }

@@ -282,7 +282,7 @@ impl RapierPlant {
             rb.reset_torques(false);
         }
         for i in 0..self.bodies.len() {
-            let (delivered, _) = self.actuator.stage(self.command[i], self.tau[i]);
+            let (delivered, _) = self.actuator.stage(i, self.command[i], self.tau[i], self.v[i]);
             let net = self.joints.net_torque(&self.config, &self.model, i, self.q[i], self.v[i], delivered, self.time)?;
             let JointKind::Revolute { axis } = self.model.joints()[i].kind else { unreachable!("checked in new") };
             let rb = &mut self.world.bodies[self.bodies[i]];

@@ -37,14 +37,26 @@
 //! Pressures are clamped to `[p_r, p_s]`: ideal anti-cavitation check valves (to return) and relief valves (to
 //! supply pressure), standard on servo actuators; [`HydraulicServo::relief_events`] counts how often they act.
 //!
-//! Integration (per plant step `h`, after the rigid-body step; the torque the joint receives is held over the
-//! step): the servo samples at the step's start when its period is due; then `substeps` substeps of
-//! `δ = h / substeps`, each with the joint position and velocity interpolated linearly over the step, advance
-//! the spool by the exact discretisation of its linear ODE under the held current (any `ω_v δ` is stable) and
-//! the two pressures by a linearly implicit (Rosenbrock) Euler step with the exact 2x2 Jacobian of the flows
-//! (A-stable, so the stiff laminar region near Δp = 0 cannot blow up). The coupling to the joint is explicit
-//! over one plant step: stable for `ω_h h < 2`, with an error O((ω_h h)²) on the hydraulic natural frequency
-//! (0.3 % at the default arm's stiffest joint at 2 kHz; see the convergence study in `crates/sim/README.md`).
+//! Integration, per plant step `h`, in two parts, each of second order (see the convergence study in
+//! `crates/sim/README.md`):
+//! - *The torque the joint receives inside the step.* Before the rigid-body step a trial of the actuator's own
+//!   integration (below) over the step, with the joint moving on at its present speed, gives the mean torque
+//!   `τ̄` over the step; and the oil column's stiffness is `K = D² β (1/V_a + 1/V_b)` (the load flow `D q̇`
+//!   enters `τ̇` as `-K q̇`). In every RK4 stage the joint receives the torque integrated from
+//!   `τ̇ ≈ 2 (τ̄ - τ_0) / h - K (q̇ - q̇_0)` with the arm: a ramp with the trial's impulse `τ̄ h`, which stays
+//!   right when the spool and the torque loop settle within a step (a ramp to the trial's end torque does not:
+//!   7 % off the ideal plant's Khatib error in the very fast limit of `tests/hydraulic.rs`), plus the oil spring
+//!   on the joint's departure from the trial's motion. Holding the torque over the step instead, as this model
+//!   first did, delays the oil spring by a step: a first-order error that, where the wrists ran flow-limited
+//!   into their limits at 2 kHz, grew into a torque chatter (0.18 rad at 0.5 s in the open-loop study, 1e-3
+//!   rad now). Semi-implicit Euler and rapier, first order themselves, hold the torque over the step.
+//! - *The actuator's own states, after the rigid-body step, over that step's joint motion.* The servo samples
+//!   at the step's start when its period is due; then `substeps` substeps of `δ = h / substeps`, with the joint
+//!   position and velocity linear in time over the step, advance the spool by the exact discretisation of its
+//!   linear ODE under the held current (any `ω_v δ` is stable) and the two pressures by ROS2, the two-stage
+//!   L-stable Rosenbrock method of order 2 (Verwer, Spee, Blom and Hundsdorfer, SIAM J. Sci. Comput. 20, 1999)
+//!   with the exact 2x2 Jacobian of the flows (so the stiff laminar region near Δp = 0 and the stiff edges
+//!   near the supply pressure cannot blow up). The pressures' torque then replaces the prediction.
 
 use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
@@ -103,7 +115,10 @@ pub struct HydraulicConfig {
     /// Gain `k_v` of the load-velocity compensation, default 1 (full compensation, as Boaventura and Focchi); 0
     /// removes it.
     pub velocity_compensation: f64,
-    /// Substeps of the spool and pressure states per plant step, default 4.
+    /// Substeps of the spool and pressure states per plant step (and of the trial that predicts the torque
+    /// inside the step), default 2: at 2 kHz the joint error after 0.1 s of the convergence study is 3.2e-4 rad
+    /// with 1, 5.6e-5 with 2 and 1.2e-5 with 4 substeps, for a plant step 1.45, 1.63 and 1.83 times the
+    /// `hydraulic` preset's (see `crates/sim/README.md`).
     pub substeps: usize,
 }
 
@@ -126,7 +141,7 @@ impl Default for HydraulicConfig {
             torque_bandwidth_hz: 30.0,
             integral_ratio: 0.2,
             velocity_compensation: 1.0,
-            substeps: 4,
+            substeps: 2,
         }
     }
 }
@@ -234,6 +249,11 @@ pub(crate) struct HydraulicServo {
     pressure_b: Vec<f64>,
     integral: Vec<f64>,
     current: Vec<f64>,
+    /// At the start of the plant step: the torque rate `τ̇_0`, the oil column's stiffness `K = ∂τ̇/∂(-q̇)` and
+    /// the joint speed `q̇_0`, per joint (see [`HydraulicServo::begin_step`]).
+    rate_start: Vec<f64>,
+    stiffness_start: Vec<f64>,
+    speed_start: Vec<f64>,
     /// Energy drawn from the supply, net of what the return line takes at its pressure (J), since the reset.
     supply_energy: f64,
     /// Times a pressure was clamped to `[p_r, p_s]` since the reset.
@@ -258,7 +278,66 @@ fn orifice(dp: f64, laminar: f64, sqrt_laminar: f64) -> (f64, f64) {
     }
 }
 
+/// One joint's actuator state: spool position and rate, chamber pressures.
+#[derive(Clone, Copy, Debug)]
+struct JointState {
+    x: f64,
+    xd: f64,
+    pa: f64,
+    pb: f64,
+}
+
+/// `γ = 1 + 1/√2` of the ROS2 Rosenbrock method.
+const ROS2_GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
+
+/// The chamber pressures' rates of one joint at one state, their Jacobian, and the flows to account for energy.
+#[derive(Clone, Copy, Debug)]
+struct ChamberRates {
+    /// `ṗ_a` (Pa/s).
+    pa_rate: f64,
+    /// `ṗ_b` (Pa/s).
+    pb_rate: f64,
+    /// `∂(ṗ_a, ṗ_b) / ∂(p_a, p_b)` (1/s).
+    jacobian: [[f64; 2]; 2],
+    /// Flow drawn from the supply (m³/s).
+    from_supply: f64,
+    /// Flow returned to the tank (m³/s).
+    to_return: f64,
+}
+
 impl HydraulicServo {
+    /// The pressure rates of joint `i` with the spool at `x`, the chambers at `(pa, pb)` and the joint at
+    /// `(q, v)` (the module documentation's orifice and chamber equations).
+    #[inline]
+    fn chamber_rates(&self, i: usize, x: f64, pa: f64, pb: f64, q: f64, v: f64) -> ChamberRates {
+        let c = &self.config;
+        let j = &self.joints[i];
+        let (ps, pr, laminar, root) = (c.supply_pressure, c.return_pressure, c.laminar_pressure, self.sqrt_laminar);
+        let opening = x.signum() * (x.abs() - c.spool_dead_band).max(0.0) / (1.0 - c.spool_dead_band);
+        let ka = j.valve_coefficient * opening.abs();
+        // Flows into A and B and their slopes in p_a, p_b; the supply flow for the energy account.
+        let (qa, dqa, qb, dqb, from_supply, to_return) = if opening >= 0.0 {
+            let (ga, dga) = orifice(ps - pa, laminar, root);
+            let (gb, dgb) = orifice(pb - pr, laminar, root);
+            (ka * ga, -ka * dga, -ka * gb, -ka * dgb, ka * ga, ka * gb)
+        } else {
+            let (ga, dga) = orifice(pa - pr, laminar, root);
+            let (gb, dgb) = orifice(ps - pb, laminar, root);
+            (-ka * ga, -ka * dga, ka * gb, -ka * dgb, ka * gb, ka * ga)
+        };
+        let (va, vb) = self.volumes(i, q);
+        let (ca, cb) = (c.bulk_modulus / va, c.bulk_modulus / vb);
+        let load_flow = j.displacement * v;
+        let leak = j.leakage * (pa - pb);
+        ChamberRates {
+            pa_rate: ca * (qa - load_flow - leak),
+            pb_rate: cb * (qb + load_flow + leak),
+            jacobian: [[ca * (dqa - j.leakage), ca * j.leakage], [cb * j.leakage, cb * (dqb - j.leakage)]],
+            from_supply,
+            to_return,
+        }
+    }
+
     /// Sizes the actuators of `model`'s joints (see the module documentation).
     pub(crate) fn new(model: &Model, plant: &PlantConfig, config: &HydraulicConfig) -> Result<Self, SimError> {
         config.validate(plant.rate_hz)?;
@@ -323,6 +402,9 @@ impl HydraulicServo {
             pressure_b: vec![0.0; n],
             integral: vec![0.0; n],
             current: vec![0.0; n],
+            rate_start: vec![0.0; n],
+            stiffness_start: vec![0.0; n],
+            speed_start: vec![0.0; n],
             supply_energy: 0.0,
             relief_events: 0,
             #[cfg(test)]
@@ -406,8 +488,9 @@ impl HydraulicServo {
     }
 
     /// The servo's valve current for joint `i` from the torque command `command`, the measured load torque and
-    /// the joint speed `v` (sampled once per servo period, held in between).
-    fn servo(&mut self, i: usize, command: f64, v: f64) -> f64 {
+    /// the joint speed `v`, and its integrator's new value (the servo samples once per servo period and holds
+    /// the current in between).
+    fn servo_law(&self, i: usize, command: f64, v: f64) -> (f64, f64) {
         let c = &self.config;
         let j = self.joints[i];
         let (pa, pb) = (self.pressure_a[i], self.pressure_b[i]);
@@ -424,8 +507,50 @@ impl HydraulicServo {
         };
         let compensation = c.velocity_compensation * load_flow / (j.valve_coefficient * edge.max(self.sqrt_laminar));
         // PI with the integrator clamped to the current range (anti-windup).
-        self.integral[i] = (self.integral[i] + j.ki * error * self.servo_period).clamp(-limit, limit);
-        (j.kp * error + self.integral[i] + compensation).clamp(-limit, limit)
+        let integral = (self.integral[i] + j.ki * error * self.servo_period).clamp(-limit, limit);
+        ((j.kp * error + integral + compensation).clamp(-limit, limit), integral)
+    }
+
+    /// The valve current joint `i` holds over the step that starts now: a new servo sample if one is due.
+    fn current_for_step(&self, i: usize, command: f64, v: f64) -> f64 {
+        #[cfg(test)]
+        if let Some(u) = self.open_loop {
+            return u;
+        }
+        if self.steps_since_servo == 0 {
+            self.servo_law(i, command, v).0
+        } else {
+            self.current[i]
+        }
+    }
+
+    /// At the start of a plant step of size `h` at the joint state `(q, v)` under the held `command`: a trial
+    /// of the actuator's own integration over the step with the joint moving on at `q̇_0` gives the mean torque
+    /// `τ̄` over the step, and the oil column's stiffness is `K = D² β (1/V_a + 1/V_b)` (the load flow `D q̇`
+    /// enters `τ̇` as `-K q̇`); [`HydraulicServo::stage_rate`] turns both into the torque inside the step.
+    /// Nothing is advanced.
+    pub(crate) fn begin_step(&mut self, h: f64, command: &[f64], q: &[f64], v: &[f64]) {
+        for i in 0..self.joints.len() {
+            let u = self.current_for_step(i, command[i], v[i]);
+            let now = self.state(i);
+            let (_, _, _, mean) = self.integrate(i, u, now, h, (q[i], v[i]), (q[i] + h * v[i], v[i]));
+            let d = self.joints[i].displacement;
+            let (va, vb) = self.volumes(i, q[i]);
+            // The ramp τ_0 + ρ s with the trial's mean torque over the step: the same impulse ∫ τ dt.
+            self.rate_start[i] = 2.0 * (mean - d * (now.pa - now.pb)) / h;
+            self.stiffness_start[i] = d * d * self.config.bulk_modulus * (1.0 / va + 1.0 / vb);
+            self.speed_start[i] = v[i];
+        }
+    }
+
+    /// The predicted torque rate of joint `i` in a stage of the rigid-body integrator where the joint moves at
+    /// `v`: `τ̇ ≈ 2 (τ̄ - τ_0) / h - K (q̇ - q̇_0)`, a ramp with the trial's impulse `∫ τ dt = τ̄ h` plus the oil
+    /// spring acting on the joint's departure from the trial's motion. RK4 integrates it with the arm, so the
+    /// torque the joint receives follows the actuator and the joint's motion inside the step; after the step
+    /// the actuator's own integration over the actual motion ([`HydraulicServo::advance`]) replaces it.
+    #[inline]
+    pub(crate) fn stage_rate(&self, i: usize, v: f64) -> f64 {
+        self.rate_start[i] - self.stiffness_start[i] * (v - self.speed_start[i])
     }
 
     /// Advances every joint's actuator over one plant step `h` of the joint from `(q0, v0)` to `(q1, v1)` under
@@ -433,72 +558,73 @@ impl HydraulicServo {
     pub(crate) fn advance(&mut self, h: f64, command: &[f64], (q0, v0): (&[f64], &[f64]), (q1, v1): (&[f64], &[f64]), tau: &mut [f64]) {
         if self.steps_since_servo == 0 {
             for i in 0..self.joints.len() {
-                self.current[i] = self.servo(i, command[i], v0[i]);
-                #[cfg(test)]
-                if let Some(u) = self.open_loop {
-                    self.current[i] = u;
-                }
+                // The same current `begin_step` predicted with; the integrator is committed here.
+                let current = self.current_for_step(i, command[i], v0[i]);
+                self.integral[i] = self.servo_law(i, command[i], v0[i]).1;
+                self.current[i] = current;
             }
         }
         self.steps_since_servo = (self.steps_since_servo + 1) % self.steps_per_servo;
+        for i in 0..self.joints.len() {
+            let (end, relief, energy, _) = self.integrate(i, self.current[i], self.state(i), h, (q0[i], v0[i]), (q1[i], v1[i]));
+            self.spool[i] = end.x;
+            self.spool_rate[i] = end.xd;
+            self.pressure_a[i] = end.pa;
+            self.pressure_b[i] = end.pb;
+            self.relief_events += relief;
+            self.supply_energy += energy;
+            tau[i] = self.joints[i].displacement * (end.pa - end.pb);
+        }
+    }
+
+    /// Joint `i`'s actuator state now.
+    fn state(&self, i: usize) -> JointState {
+        JointState { x: self.spool[i], xd: self.spool_rate[i], pa: self.pressure_a[i], pb: self.pressure_b[i] }
+    }
+
+    /// Joint `i`'s actuator state after a plant step `h` from `now` under the held current `u`, the joint moving
+    /// from `(q0, v0)` to `(q1, v1)` linearly in time; with the number of relief clamps and the energy drawn from
+    /// the supply over the step (J).
+    fn integrate(&self, i: usize, u: f64, now: JointState, h: f64, (q0, v0): (f64, f64), (q1, v1): (f64, f64)) -> (JointState, u64, f64, f64) {
         let m = self.config.substeps;
         let delta = h / m as f64;
-        let c = &self.config;
-        let (ps, pr, beta, laminar, dead_band) =
-            (c.supply_pressure, c.return_pressure, c.bulk_modulus, c.laminar_pressure, c.spool_dead_band);
-        let sqrt_laminar = self.sqrt_laminar;
+        let (ps, pr) = (self.config.supply_pressure, self.config.return_pressure);
         let (phi, gamma) = (self.spool_phi, self.spool_gamma);
-        let mut supply_power_sum = 0.0;
-        for i in 0..self.joints.len() {
-            let j = self.joints[i];
-            let u = self.current[i];
-            let (mut x, mut xd, mut pa, mut pb) = (self.spool[i], self.spool_rate[i], self.pressure_a[i], self.pressure_b[i]);
-            for s in 0..m {
-                let f = (s as f64 + 0.5) / m as f64;
-                let q = q0[i] + f * (q1[i] - q0[i]);
-                let v = v0[i] + f * (v1[i] - v0[i]);
-                // Spool: exact for the held current, then the mechanical stop.
-                let (xn, xdn) = (phi[0][0] * x + phi[0][1] * xd + gamma[0] * u, phi[1][0] * x + phi[1][1] * xd + gamma[1] * u);
-                x = xn.clamp(-1.0, 1.0);
-                xd = if x != xn { 0.0 } else { xdn };
-                let opening = x.signum() * (x.abs() - dead_band).max(0.0) / (1.0 - dead_band);
-                let ka = j.valve_coefficient * opening.abs();
-                // Flows into A and B and their slopes in p_a, p_b; the supply flow for the energy account.
-                let (qa, dqa, qb, dqb, from_supply, to_return) = if opening >= 0.0 {
-                    let (ga, dga) = orifice(ps - pa, laminar, sqrt_laminar);
-                    let (gb, dgb) = orifice(pb - pr, laminar, sqrt_laminar);
-                    (ka * ga, -ka * dga, -ka * gb, -ka * dgb, ka * ga, ka * gb)
-                } else {
-                    let (ga, dga) = orifice(pa - pr, laminar, sqrt_laminar);
-                    let (gb, dgb) = orifice(ps - pb, laminar, sqrt_laminar);
-                    (-ka * ga, -ka * dga, ka * gb, -ka * dgb, ka * gb, ka * ga)
-                };
-                let (va, vb) = self.volumes(i, q);
-                let (ca, cb) = (beta / va, beta / vb);
-                let load_flow = j.displacement * v;
-                let leak = j.leakage * (pa - pb);
-                let fa = ca * (qa - load_flow - leak);
-                let fb = cb * (qb + load_flow + leak);
-                // Linearly implicit Euler: (I - δ J) Δp = δ f.
-                let (jaa, jab) = (ca * (dqa - j.leakage), ca * j.leakage);
-                let (jba, jbb) = (cb * j.leakage, cb * (dqb - j.leakage));
-                let (m11, m12, m21, m22) = (1.0 - delta * jaa, -delta * jab, -delta * jba, 1.0 - delta * jbb);
-                let det = m11 * m22 - m12 * m21;
-                let dpa = delta * (m22 * fa - m12 * fb) / det;
-                let dpb = delta * (m11 * fb - m21 * fa) / det;
-                let (na, nb) = (pa + dpa, pb + dpb);
-                pa = na.clamp(pr, ps);
-                pb = nb.clamp(pr, ps);
-                self.relief_events += u64::from(pa != na) + u64::from(pb != nb);
-                supply_power_sum += ps * from_supply - pr * to_return;
-            }
-            self.spool[i] = x;
-            self.spool_rate[i] = xd;
-            self.pressure_a[i] = pa;
-            self.pressure_b[i] = pb;
-            tau[i] = j.displacement * (pa - pb);
+        let JointState { mut x, mut xd, mut pa, mut pb } = now;
+        let (mut relief, mut supply_power_sum, mut load_sum) = (0, 0.0, 0.0);
+        // Joint position and speed at the fraction f of the step.
+        let at = |f: f64| (q0 + f * (q1 - q0), v0 + f * (v1 - v0));
+        for s in 0..m {
+            let (start, end) = (at(s as f64 / m as f64), at((s + 1) as f64 / m as f64));
+            // Spool: exact for the held current, then the mechanical stop.
+            let x_start = x;
+            let (xn, xdn) = (phi[0][0] * x + phi[0][1] * xd + gamma[0] * u, phi[1][0] * x + phi[1][1] * xd + gamma[1] * u);
+            x = xn.clamp(-1.0, 1.0);
+            xd = if x != xn { 0.0 } else { xdn };
+            // Pressures: ROS2, the L-stable two-stage Rosenbrock method of order 2 for any Jacobian (Verwer, Spee,
+            // Blom and Hundsdorfer, SIAM J. Sci. Comput. 20, 1999), with γ = 1 + 1/√2 and the exact Jacobian
+            // W = I - γ δ J at the substep's start:
+            //   W k₁ = f(t, p),  W k₂ = f(t + δ, p + δ k₁) - 2 k₁,  p ← p + δ (3 k₁ + k₂) / 2.
+            let r1 = self.chamber_rates(i, x_start, pa, pb, start.0, start.1);
+            let [[jaa, jab], [jba, jbb]] = r1.jacobian;
+            let gd = ROS2_GAMMA * delta;
+            let (m11, m12, m21, m22) = (1.0 - gd * jaa, -gd * jab, -gd * jba, 1.0 - gd * jbb);
+            let det = m11 * m22 - m12 * m21;
+            let solve = |fa: f64, fb: f64| ((m22 * fa - m12 * fb) / det, (m11 * fb - m21 * fa) / det);
+            let (k1a, k1b) = solve(r1.pa_rate, r1.pb_rate);
+            let r2 = self.chamber_rates(i, x, pa + delta * k1a, pb + delta * k1b, end.0, end.1);
+            let (k2a, k2b) = solve(r2.pa_rate - 2.0 * k1a, r2.pb_rate - 2.0 * k1b);
+            let (na, nb) = (pa + 0.5 * delta * (3.0 * k1a + k2a), pb + 0.5 * delta * (3.0 * k1b + k2b));
+            let load_start = pa - pb;
+            pa = na.clamp(pr, ps);
+            pb = nb.clamp(pr, ps);
+            relief += u64::from(pa != na) + u64::from(pb != nb);
+            // Supply power by the trapezoid over the substep.
+            supply_power_sum += 0.5 * (ps * (r1.from_supply + r2.from_supply) - pr * (r1.to_return + r2.to_return));
+            load_sum += 0.5 * (load_start + pa - pb);
         }
-        self.supply_energy += supply_power_sum * delta;
+        let mean_torque = self.joints[i].displacement * load_sum / m as f64;
+        (JointState { x, xd, pa, pb }, relief, supply_power_sum * delta, mean_torque)
     }
 }
 

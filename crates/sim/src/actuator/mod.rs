@@ -12,8 +12,9 @@
 //! (`joints.rs`): every actuator's torque passes through them.
 //!
 //! How a plant step uses the seam: the command is saturated once per control period (`Joints::saturate`);
-//! in every stage of the rigid-body integrator the joint receives `Actuator::stage`'s torque (and the valve's
-//! torque rate, for RK4 to integrate); after the step, `Actuator::finish_step` advances whatever the actuator
+//! before an RK4 step the hydraulic servo predicts its torque over the step (`Actuator::begin_step`);
+//! in every stage of the rigid-body integrator the joint receives `Actuator::stage`'s torque (and its torque
+//! rate, for RK4 to integrate: the valve's lag, or the hydraulic prediction); after the step, `Actuator::finish_step` advances whatever the actuator
 //! integrates itself (the valve's exact exponential outside RK4, the hydraulic states over the joint motion of
 //! the step) and writes the delivered torque.
 
@@ -35,23 +36,30 @@ use crate::error::SimError;
 use crate::plant::PlantConfig;
 
 /// Which actuator model drives the joints.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum ActuatorConfig {
     /// The first-order valve of [`PlantConfig::valve_time_constant`], or an ideal torque source when that is 0.
-    /// The default: the presets `ideal`, `hydraulic`, `identified-*` and `contact` use it.
-    #[default]
-    Valve,
+    /// The default: the presets `ideal`, `hydraulic`, `identified-*` and `contact` use it. (A struct variant
+    /// without fields, `{"kind": "valve"}`, so that a misspelt field next to the kind is refused: serde ignores
+    /// the other fields of a unit variant.)
+    Valve {},
     /// The electro-hydraulic servo of [`HydraulicConfig`] (the preset `sarcos`). It has its own dynamics, so
     /// `valve_time_constant` must be 0 with it.
     Hydraulic(HydraulicConfig),
+}
+
+impl Default for ActuatorConfig {
+    fn default() -> Self {
+        ActuatorConfig::Valve {}
+    }
 }
 
 impl ActuatorConfig {
     /// Checks every number (the parts that need the robot are checked when the plant is built).
     pub fn validate(&self, plant: &PlantConfig) -> Result<(), SimError> {
         match self {
-            ActuatorConfig::Valve => Ok(()),
+            ActuatorConfig::Valve {} => Ok(()),
             ActuatorConfig::Hydraulic(h) => {
                 if plant.valve_time_constant != 0.0 {
                     return Err(SimError::InvalidConfig(format!(
@@ -78,8 +86,8 @@ impl Actuator {
     /// The actuators `config` selects for `model`'s joints.
     pub(crate) fn new(model: &Model, config: &PlantConfig) -> Result<Self, SimError> {
         Ok(match &config.actuator {
-            ActuatorConfig::Valve if config.valve_time_constant == 0.0 => Actuator::Ideal(IdealTorqueSource),
-            ActuatorConfig::Valve => Actuator::Valve(FirstOrderValve::new(config.valve_time_constant)),
+            ActuatorConfig::Valve {} if config.valve_time_constant == 0.0 => Actuator::Ideal(IdealTorqueSource),
+            ActuatorConfig::Valve {} => Actuator::Valve(FirstOrderValve::new(config.valve_time_constant)),
             ActuatorConfig::Hydraulic(h) => Actuator::Hydraulic(Box::new(HydraulicServo::new(model, config, h)?)),
         })
     }
@@ -92,16 +100,24 @@ impl Actuator {
         }
     }
 
-    /// In an integrator stage where joint `i`'s torque state is `tau` and its held (saturated) command
-    /// `command`: the torque the joint receives and the rate of the torque state (what RK4 integrates; 0 for an
-    /// actuator whose torque is not an ODE state of the rigid-body integrator).
+    /// Before an RK4 step of size `h` from the joint state `(q, v)` under the held `command`: the hydraulic
+    /// servo predicts its torque over the step for [`Actuator::stage`] (the other actuators need nothing).
+    pub(crate) fn begin_step(&mut self, h: f64, command: &[f64], q: &[f64], v: &[f64]) {
+        if let Actuator::Hydraulic(a) = self {
+            a.begin_step(h, command, q, v);
+        }
+    }
+
+    /// In an integrator stage where joint `i` moves at `v`, its torque state is `tau` and its held (saturated)
+    /// command `command`: the torque the joint receives and the rate of the torque state (what RK4
+    /// integrates; 0 for an actuator whose torque is not an ODE state of the rigid-body integrator).
     #[inline]
-    pub(crate) fn stage(&self, command: f64, tau: f64) -> (f64, f64) {
+    pub(crate) fn stage(&self, i: usize, command: f64, tau: f64, v: f64) -> (f64, f64) {
         match self {
             Actuator::Ideal(a) => a.stage(command),
             Actuator::Valve(a) => a.stage(command, tau),
-            // The hydraulic torque is held over the plant step; its states advance in `finish_step`.
-            Actuator::Hydraulic(_) => (tau, 0.0),
+            // The hydraulic torque predicted from the step's start; its states advance in `finish_step`.
+            Actuator::Hydraulic(h) => (tau, h.stage_rate(i, v)),
         }
     }
 

@@ -104,7 +104,12 @@ impl PyPlant {
         let r = &robot.get().robot;
         let n = r.model.nv();
         let frame = r.model.frame_id(&r.task_frame).map_err(|e| crate::errors::dynamics_error("Plant", &e))?;
-        let plant = build_plant(r, &condition).map_err(|e| sim_error("Plant", &e))?;
+        // An obstacle is placed along the axes of the robot's default plane, as for its default figure-8.
+        let axes = match condition.obstacle {
+            Some(_) => r.default_plane().map_err(|e| sim_error("Plant", &e))?.frame(),
+            None => nalgebra::Matrix3::identity(),
+        };
+        let plant = build_plant(r, &condition, &axes).map_err(|e| sim_error("Plant", &e))?;
         let sensors = Sensors::for_model(condition.sensors.clone(), &r.model, sensor_seed(seed)).map_err(|e| sim_error("Plant", &e))?;
         let state = State { plant, sensors, truth: Data::new(&r.model), last_read: None };
         let this = PyPlant { state: Mutex::new(state), robot, condition, seed, n, frame, controller_model: OnceLock::new() };

@@ -279,7 +279,8 @@ pub fn paper_periods() -> Vec<f64> {
 }
 
 /// Checks an experiment configuration (JSON) strictly (unknown fields are errors naming their path) and
-/// returns it normalised (every field written out; a robot without `urdf_sha256` gets it).
+/// returns it normalised (every field written out; a robot without `urdf_sha256` gets it, a planar trajectory
+/// without its plane the robot's default plane, `Robot::default_plane`).
 #[pyfunction]
 pub fn normalize_config(py: Python<'_>, config: &str) -> PyResult<String> {
     let context = "experiment configuration";
@@ -287,10 +288,11 @@ pub fn normalize_config(py: Python<'_>, config: &str) -> PyResult<String> {
     config.condition.validate().map_err(|e| sim_error(context, &e))?;
     config.trajectory.validate().map_err(|e| sim_error(context, &e))?;
     config.gains.validate(config.robot.rest.len()).map_err(|e| crate::errors::control_error(context, &e))?;
-    if config.robot.urdf_sha256.is_empty() {
+    if config.robot.urdf_sha256.is_empty() || config.trajectory.needs_plane() {
         let robot = py.detach(|| Robot::from_description(&config.robot)).map_err(|e| sim_error(context, &e))?;
         config.robot.urdf_sha256 = robot.urdf_sha256().to_string();
         config.robot.name = robot.name.clone();
+        config.trajectory.resolve_plane(|| robot.default_plane()).map_err(|e| sim_error(context, &e))?;
     }
     to_json(context, &config)
 }

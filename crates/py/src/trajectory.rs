@@ -3,19 +3,19 @@
 
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use taskspace_dynamics::frame_placement;
 use taskspace_sim::{TaskSample, Trajectory, TrajectoryConfig};
 
 use crate::arrays::{float64_array, fixed_vector};
-use crate::errors::{dynamics_error, TaskspaceError};
+use crate::errors::TaskspaceError;
 use crate::sim::{json_arg, json_value, sim_error, to_json, PyRobot};
 
 /// A reference trajectory placed at its start point: `x_d, xdot_d, xddot_d = trajectory.sample(t)`.
 ///
 /// `config` is a trajectory dict (`taskspace.figure8(period)`, or `{"kind": "circle", ...}`, the `trajectory`
 /// of an experiment configuration); `start` the point (3,) where it starts, in the world frame.
-/// `Trajectory.for_robot(robot, config)` starts it where an experiment does, at the task point of the robot's
-/// rest posture. The periodic ones start from rest with a one-period ramp (see `taskspace_sim::trajectory`).
+/// `Trajectory.for_robot(robot, config)` places it where an experiment does: at the task point of the robot's
+/// rest posture, in the robot's default plane unless `config` gives one (`Trajectory(config, start)` needs a
+/// figure-8's or circle's `plane`). The periodic ones start from rest with a one-period ramp (see `taskspace_sim::trajectory`).
 #[pyclass(frozen, name = "Trajectory", module = "taskspace")]
 pub struct PyTrajectory {
     trajectory: Trajectory,
@@ -42,17 +42,14 @@ impl PyTrajectory {
         build(config, [s[0], s[1], s[2]])
     }
 
-    /// The trajectory `config` started where an experiment on `robot` starts it: at the origin of the robot's
-    /// task frame at its rest posture.
+    /// The trajectory `config` placed where an experiment on `robot` places it: starting at the robot's task
+    /// point (its task frame's origin moved by the task offset) at the rest posture, in the robot's default
+    /// plane (the vertical plane facing the base) unless `config` gives its plane.
     #[staticmethod]
     fn for_robot(robot: &Bound<'_, PyRobot>, config: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let robot = &robot.get().robot;
-        let frame = robot.model.frame_id(&robot.task_frame).map_err(|e| dynamics_error("Trajectory.for_robot", &e))?;
-        let mut data = taskspace_dynamics::Data::new(&robot.model);
-        let start = frame_placement(&robot.model, &mut data, &robot.rest, frame)
-            .map_err(|e| dynamics_error("Trajectory.for_robot", &e))?
-            .trans;
-        build(config, [start.x, start.y, start.z])
+        let config: TrajectoryConfig = crate::sim::parse("Trajectory.for_robot", "trajectory", &json_arg("trajectory", config)?)?;
+        let trajectory = robot.get().robot.trajectory(config).map_err(|e| sim_error("Trajectory.for_robot", &e))?;
+        Ok(PyTrajectory { trajectory })
     }
 
     /// The reference at time `t` (s): `(x_d, xdot_d, xddot_d)`, each (3,); for an array `t` of shape (N,), each

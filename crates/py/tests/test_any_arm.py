@@ -95,3 +95,29 @@ def test_two_robots_in_one_sweep_output_resume_correctly(tmp_path, panda_robot, 
     resumed = ts.sweep(both, NoRuns(), out=out, format=file_format, dataframe=False)
     assert [r["rms_error"] for r in resumed] == [r["rms_error"] for r in first + second]
     assert [json.loads(r["config"])["robot"]["name"] for r in resumed] == ["sarcos_master_arm"] * 2 + ["panda"] * 2
+
+
+def test_the_figure8_faces_each_arms_base_and_the_configuration_records_the_plane():
+    # The default arm keeps its frontal x-z plane; the Panda's and the iiwa's hands rest in front of their bases
+    # along x, so their figure-8 runs in the y-z plane (horizontal -y, to the right seen from the base).
+    assert "plane" not in ts.figure8(2.0)
+    arm = ts.experiment_config("acc2")
+    assert arm["trajectory"]["plane"] == {"horizontal": [1.0, 0.0, 0.0], "vertical": [0.0, 0.0, 1.0]}
+    for name in ["panda", "iiwa"]:
+        robot = ts.Robot.bundled(name)
+        config = ts.experiment_config("acc2", robot=robot, trajectory=SHORT)
+        plane = config["trajectory"]["plane"]
+        np.testing.assert_allclose(plane["horizontal"], [0.0, -1.0, 0.0], atol=1e-12)
+        assert plane["vertical"] == [0.0, 0.0, 1.0]
+        r = ts.simulate(config=config)
+        assert r.config["trajectory"]["plane"] == plane and r.metrics.diverged_at is None
+        np.testing.assert_allclose(r.plane, [plane["horizontal"], plane["vertical"]])
+        # A controller of your own gets the same reference, from the task point (the iiwa's 10 cm tool offset
+        # included), in the same plane.
+        reference = ts.Trajectory.for_robot(robot, ts.figure8(2.0, **SHORT))
+        np.testing.assert_allclose(reference.sample(r.t)[0], r.x_d, atol=1e-12)
+        # A plane the user gives wins.
+        xz = {"horizontal": [1.0, 0.0, 0.0], "vertical": [0.0, 0.0, 1.0]}
+        assert ts.experiment_config("acc2", robot=robot, trajectory={"plane": xz})["trajectory"]["plane"] == xz
+    with pytest.raises(ts.TaskspaceError, match="trajectory.plane is not given"):
+        ts.Trajectory(ts.figure8(2.0), np.zeros(3))

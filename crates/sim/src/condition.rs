@@ -146,10 +146,11 @@ impl Condition {
         }
     }
 
-    /// `ideal` in rapier with an obstacle: a box whose face is 4 cm beyond the hand's rest position along +x (the
-    /// figure-8's horizontal axis; the medium figure-8 reaches 10 cm), so the 2 cm sphere on the hand is blocked on
-    /// every right lobe; released at 7 s, in the middle of the second blocked pass (6.1-7.9 s), and moved 0.3 m
-    /// away in 0.2 s. Placed relative to the task point at rest, it blocks the same part of the path on any arm.
+    /// `ideal` in rapier with an obstacle: a box whose face is 4 cm beyond the hand's rest position along the
+    /// figure-8's horizontal axis (+x on the default arm; the medium figure-8 reaches 10 cm), so the 2 cm sphere
+    /// on the hand is blocked on every right lobe; released at 7 s, in the middle of the second blocked pass
+    /// (6.1-7.9 s), and moved 0.3 m away in 0.2 s. Placed relative to the task point at rest along the axes of
+    /// the figure's plane ([`crate::Plane::frame`]), it blocks the same part of the path on any arm.
     pub fn contact() -> Self {
         let (gap, radius, half) = (0.04, 0.02, [0.05, 0.15, 0.15]);
         Condition {

@@ -11,6 +11,7 @@
 //! - windup: the largest `|q_r - q|` of law 1's integrated reference posture (rad; `None` for the other laws,
 //!   which integrate nothing).
 
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::SimError;
@@ -20,19 +21,21 @@ use crate::metrics::TimeSeries;
 pub const RECOVERY_THRESHOLD: f64 = 0.005;
 
 /// A box that blocks the end-effector: placed at `offset` from the task point at the rest posture (where every
-/// trajectory starts, so it blocks the same part of the path on any arm), static until `release_time`, then
-/// retreating by `retreat` over `retreat_duration` (quintic smoothstep), a kinematic body whose motion the arm
-/// cannot change.
+/// trajectory starts), along the axes of the trajectory's plane ([`crate::Plane::frame`]: horizontal, depth away
+/// from the base, vertical; the base axes x, y, z on the default arm and for a trajectory without a plane), so
+/// it blocks the same part of the path on any arm; static until `release_time`, then retreating by `retreat`
+/// over `retreat_duration` (quintic smoothstep), a kinematic body whose motion the arm cannot change.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Obstacle {
-    /// Centre of the box at the start relative to the task point at the rest posture, along the base axes (m).
+    /// Centre of the box at the start relative to the task point at the rest posture, along the plane's axes
+    /// (horizontal, depth, vertical; m).
     pub offset: [f64; 3],
-    /// Half extents of the box along the base axes (m).
+    /// Half extents of the box along the plane's axes (m).
     pub half_extents: [f64; 3],
     /// Time at which it starts to move away (s).
     pub release_time: f64,
-    /// Displacement of the retreat (m).
+    /// Displacement of the retreat along the plane's axes (m).
     pub retreat: [f64; 3],
     /// Duration of the retreat (s).
     pub retreat_duration: f64,
@@ -41,11 +44,13 @@ pub struct Obstacle {
 }
 
 impl Obstacle {
-    /// The centre of the box at time `t` (base frame, m), for a task point at `rest_point` at the rest posture.
-    pub fn center_at(&self, rest_point: &[f64; 3], t: f64) -> [f64; 3] {
+    /// The centre of the box at time `t` (base frame, m), for a task point at `rest_point` at the rest posture
+    /// and the plane's axes `axes` (the columns of [`crate::Plane::frame`]).
+    pub fn center_at(&self, rest_point: &[f64; 3], axes: &Matrix3<f64>, t: f64) -> [f64; 3] {
         let s = ((t - self.release_time) / self.retreat_duration).clamp(0.0, 1.0);
         let r = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-        [0, 1, 2].map(|i| rest_point[i] + self.offset[i] + r * self.retreat[i])
+        let c = Vector3::from(*rest_point) + axes * (Vector3::from(self.offset) + Vector3::from(self.retreat) * r);
+        [c.x, c.y, c.z]
     }
 
     /// When the disturbance ends: the obstacle starts to move away.

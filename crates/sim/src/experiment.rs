@@ -86,7 +86,9 @@ pub struct ExperimentConfig {
 impl ExperimentConfig {
     /// A run of `law` on `robot` along `trajectory` under `condition` with the robot's default gains
     /// ([`Robot::default_gains`]) and seed 1.
-    pub fn new(robot: &Robot, law: Law, trajectory: TrajectoryConfig, condition: Condition) -> Result<Self, SimError> {
+    /// A planar trajectory without its plane gets the robot's [`Robot::default_plane`].
+    pub fn new(robot: &Robot, law: Law, mut trajectory: TrajectoryConfig, condition: Condition) -> Result<Self, SimError> {
+        trajectory.resolve_plane(|| robot.default_plane())?;
         Ok(ExperimentConfig { robot: robot.description(), law, trajectory, condition, gains: robot.default_gains()?, seed: 1 })
     }
 }
@@ -127,6 +129,10 @@ pub(crate) fn run_with_controller_model(
     mcap: Option<PathBuf>,
 ) -> Result<RunResult, SimError> {
     let n = robot.model.nv();
+    // The plane a planar trajectory runs in is part of the record: the robot's default unless given.
+    let mut config = config.clone();
+    config.trajectory.resolve_plane(|| robot.default_plane())?;
+    let config = &config;
     robot.matches(&config.robot).map_err(|diff| SimError::InvalidConfig(format!("the configuration's robot is not the robot given: {diff}")))?;
     robot.check_rest()?;
     let frame = robot.model.frame_id(&robot.task_frame)?;
@@ -135,7 +141,7 @@ pub(crate) fn run_with_controller_model(
     let mut controller = config.law.build(controller_model, task, config.gains.clone())?;
 
     let dt = 1.0 / config.condition.control_rate_hz;
-    let mut plant = build_plant(robot, &config.condition)?;
+    let mut plant = build_plant(robot, &config.condition, &config.trajectory.scene_frame())?;
     let mut truth = Data::new(&robot.model);
     // Start at rest at the rest posture, the valves already holding the arm against gravity.
     let hold = gravity(&robot.model, &mut truth, &robot.rest)?.as_slice().to_vec();
@@ -269,7 +275,8 @@ fn check_reach(robot: &Robot, trajectory: &Trajectory) -> Result<(), SimError> {
 }
 
 /// The plant of the condition's engine; an obstacle or a push needs rapier (checked by `Condition::validate`).
-pub fn build_plant(robot: &Robot, condition: &Condition) -> Result<Box<dyn Plant>, SimError> {
+/// An obstacle is placed along `axes` (the trajectory's [`TrajectoryConfig::scene_frame`]).
+pub fn build_plant(robot: &Robot, condition: &Condition, axes: &nalgebra::Matrix3<f64>) -> Result<Box<dyn Plant>, SimError> {
     Ok(match condition.engine {
         Engine::Native => Box::new(NativePlant::new(robot.model.clone(), condition.plant.clone())?),
         Engine::Rapier => {
@@ -277,7 +284,7 @@ pub fn build_plant(robot: &Robot, condition: &Condition) -> Result<Box<dyn Plant
             if condition.obstacle.is_some() || condition.push.is_some() {
                 let rest_point = robot.rest_task_position()?.into();
                 let (obstacle, push) = (condition.obstacle.clone(), condition.push.clone());
-                Box::new(plant.with_contact(&robot.task_frame, robot.task_offset, rest_point, obstacle, push)?)
+                Box::new(plant.with_contact(&robot.task_frame, robot.task_offset, rest_point, *axes, obstacle, push)?)
             } else {
                 Box::new(plant)
             }

@@ -68,8 +68,8 @@ fn x_onto(a: &Vector3<f64>) -> nalgebra::Matrix3<f64> {
 /// The contact scene: the end-effector sphere, the obstacle body and the pushed body.
 struct Scene {
     sphere: ColliderHandle,
-    /// The obstacle's body, the obstacle, and the task point at the rest posture it is placed from.
-    obstacle: Option<(RigidBodyHandle, Obstacle, [f64; 3])>,
+    /// The obstacle's body, the obstacle, the task point at the rest posture it is placed from and the axes.
+    obstacle: Option<(RigidBodyHandle, Obstacle, [f64; 3], nalgebra::Matrix3<f64>)>,
     push: Option<(RigidBodyHandle, Push)>,
 }
 
@@ -205,12 +205,14 @@ impl RapierPlant {
     }
 
     /// The same plant with an obstacle that blocks the task point (`task_offset` in `task_frame`) and/or a push
-    /// on a link; the obstacle is placed relative to `rest_point`, the task point at the rest posture (base frame).
+    /// on a link; the obstacle is placed relative to `rest_point`, the task point at the rest posture (base frame),
+    /// along the columns of `axes` (the trajectory plane's [`crate::Plane::frame`], a rotation).
     pub fn with_contact(
         mut self,
         task_frame: &str,
         task_offset: [f64; 3],
         rest_point: [f64; 3],
+        axes: nalgebra::Matrix3<f64>,
         obstacle: Option<Obstacle>,
         push: Option<Push>,
     ) -> Result<Self, SimError> {
@@ -226,14 +228,16 @@ impl RapierPlant {
         let obstacle = match obstacle {
             Some(o) => {
                 o.validate()?;
-                let c = o.center_at(&rest_point, 0.0);
+                let c = o.center_at(&rest_point, &axes, 0.0);
                 let body = self.world.bodies.insert(
-                    RigidBodyBuilder::kinematic_position_based().translation(Vector::new(c[0], c[1], c[2])).build(),
+                    RigidBodyBuilder::kinematic_position_based()
+                        .pose(Pose::from_parts(Vector::new(c[0], c[1], c[2]), rot(&axes)))
+                        .build(),
                 );
                 let [hx, hy, hz] = o.half_extents;
                 let collider = ColliderBuilder::cuboid(hx, hy, hz).friction(0.0).build();
                 self.world.colliders.insert_with_parent(collider, body, &mut self.world.bodies);
-                Some((body, o, rest_point))
+                Some((body, o, rest_point, axes))
             }
             None => None,
         };
@@ -295,8 +299,8 @@ impl RapierPlant {
         }
         if let Some(scene) = &self.scene {
             let t_next = self.time + h;
-            if let Some((body, o, rest_point)) = &scene.obstacle {
-                let c = o.center_at(rest_point, t_next);
+            if let Some((body, o, rest_point, axes)) = &scene.obstacle {
+                let c = o.center_at(rest_point, axes, t_next);
                 self.world.bodies[*body].set_next_kinematic_translation(Vector::new(c[0], c[1], c[2]));
             }
             if let Some((body, p)) = &scene.push {
@@ -373,8 +377,8 @@ impl Plant for RapierPlant {
         self.read_state();
         let (q_now, v_now) = (self.q.clone(), self.v.clone());
         self.actuator.reset(q_now.as_slice(), v_now.as_slice(), self.tau.as_mut_slice());
-        if let Some(Scene { obstacle: Some((body, o, rest_point)), .. }) = &self.scene {
-            let c = o.center_at(rest_point, 0.0);
+        if let Some(Scene { obstacle: Some((body, o, rest_point, axes)), .. }) = &self.scene {
+            let c = o.center_at(rest_point, axes, 0.0);
             self.world.bodies[*body].set_translation(Vector::new(c[0], c[1], c[2]), true);
         }
         Ok(())

@@ -21,6 +21,19 @@
 //! and nearly on joint 6's, so the wrist barely moves it, and law 8 (whose null-space damping is an acceleration
 //! gain) then lets the wrist drift into joint 6's limit on the figure-8 (15 mm RMS error under `ideal`).
 //!
+//! # The default plane of a figure-8 (or circle)
+//! [`Robot::default_plane`] is the vertical plane facing the base ([`Plane::facing`]): its normal is the
+//! horizontal direction from the base (the world origin, where the URDF's root link sits) to the task point at
+//! rest, its vertical axis world z, its horizontal axis `normal × z` (to the right seen from the base). On the
+//! Panda and the iiwa, whose hands rest straight in front of the base along x, that is the y-z plane with the
+//! horizontal axis -y. A task point at rest less than [`FACING_MIN_DISTANCE`] x the reach from the vertical
+//! through the base faces no direction: refused, with the advice to give `trajectory.plane`.
+//!
+//! The default arm keeps its frontal x-z plane, the plane facing its torso's forward axis y (`y × z = x`), in
+//! which its study was run: its base is the torso and its (right) hand rests at (0.40, 0.44) m, to the side of the
+//! midline, so the direction to the hand would turn the figure by 47° and change every default-arm result.
+//! Every experiment writes the plane it used into the configuration it records; a plane the user gives wins.
+//!
 //! # Checks of the rest posture
 //! Every run starts at rest at the rest posture and the posture cost (9) pulls towards it, so a bad rest posture
 //! spoils every run. [`Robot::check_rest`] (called when a robot is built and before every run) **refuses** (an
@@ -40,6 +53,7 @@ use taskspace_controllers::Gains;
 use taskspace_dynamics::{frame_placement, point_jacobian, Data, Model};
 
 use crate::error::SimError;
+use crate::trajectory::{Plane, Trajectory, TrajectoryConfig};
 
 /// The bundled default arm (`models/sarcos_master_arm.urdf`), a stand-in for the paper's Sarcos Master Arm.
 pub const DEFAULT_ARM_URDF: &str = include_str!("../../../models/sarcos_master_arm.urdf");
@@ -54,6 +68,13 @@ pub const REST_LIMIT_MARGIN: f64 = 0.05;
 /// A rest posture where the smallest singular value of the task point's position Jacobian is below this (m)
 /// is refused as singular for the task.
 pub const REST_SINGULAR_MARGIN: f64 = 0.05;
+
+/// A task point at rest closer than this fraction of the arm's reach ([`Robot::reach`]) to the vertical through
+/// the base has no facing direction for [`Robot::default_plane`].
+pub const FACING_MIN_DISTANCE: f64 = 0.05;
+
+/// The default arm's frontal plane (x, z): [`Plane::facing`] its torso's forward axis y.
+pub const DEFAULT_ARM_PLANE: Plane = Plane { horizontal: [1.0, 0.0, 0.0], vertical: [0.0, 0.0, 1.0] };
 
 /// The prefix of [`RobotDescription::urdf`] for a bundled robot (`bundled:panda`).
 pub const BUNDLED_PREFIX: &str = "bundled:";
@@ -346,6 +367,36 @@ impl Robot {
         let frame = self.model.frame_id(&self.task_frame)?;
         let carrier = self.model.frame(frame).joint.unwrap_or(0);
         Ok((shoulder, reach + (tip - origins[carrier]).norm()))
+    }
+
+    /// The default plane of a planar trajectory on this robot: the vertical plane facing the base, or the
+    /// default arm's frontal plane (see the [module documentation](self)). An error when the task point at rest
+    /// is (nearly) above or below the base.
+    pub fn default_plane(&self) -> Result<Plane, SimError> {
+        if self.is_default_arm() {
+            return Ok(DEFAULT_ARM_PLANE);
+        }
+        let tip = self.rest_task_position()?;
+        let (_, reach) = self.reach()?;
+        let distance = tip.x.hypot(tip.y);
+        let refused = || {
+            SimError::InvalidConfig(format!(
+                "trajectory.plane: the task point of '{}' at rest is {distance:.3} m from the vertical through the base, \
+                 less than {FACING_MIN_DISTANCE} x its reach of {reach:.3} m, so no vertical plane faces the base: give trajectory.plane",
+                self.name
+            ))
+        };
+        if !(distance >= FACING_MIN_DISTANCE * reach) {
+            return Err(refused());
+        }
+        Plane::facing([tip.x, tip.y, 0.0]).ok_or_else(refused)
+    }
+
+    /// `config` placed where an experiment on this robot places it: starting at the task point at rest, in the
+    /// robot's [`Robot::default_plane`] unless `config` gives its plane.
+    pub fn trajectory(&self, mut config: TrajectoryConfig) -> Result<Trajectory, SimError> {
+        config.resolve_plane(|| self.default_plane())?;
+        Trajectory::new(config, self.rest_task_position()?)
     }
 
     /// The task point at the rest posture (world frame, m).

@@ -5,7 +5,7 @@
 //! the first period with a quintic smoothstep, so `x_d`, `ẋ_d` and `ẍ_d` are continuous and start at
 //! `(x_0, 0, 0)`. The ramp covers half a cycle; after it the motion is exactly periodic.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -32,10 +32,33 @@ pub struct Plane {
     pub vertical: [f64; 3],
 }
 
-impl Default for Plane {
-    /// The default arm's frontal plane: x (lateral) and z (up) of its base frame, which faces the operator.
-    fn default() -> Self {
-        Plane { horizontal: [1.0, 0.0, 0.0], vertical: [0.0, 0.0, 1.0] }
+impl Plane {
+    /// The vertical plane facing along the horizontal direction `normal` (world frame; its z part is ignored):
+    /// vertical axis world z, horizontal axis `n × z` with `n` the unit horizontal normal. Seen from the side
+    /// `n` points away from (the robot's base, for [`crate::Robot::default_plane`]), the horizontal axis points
+    /// to the right and the vertical one up; `horizontal × vertical = -n` points back at the viewer. `None`
+    /// when `normal` has no horizontal part (below 1e-12 of its length), so no vertical plane faces it.
+    ///
+    /// The default arm's frontal plane (x, z) is the plane facing its base frame's forward axis y:
+    /// `y × z = x`.
+    pub fn facing(normal: [f64; 3]) -> Option<Plane> {
+        let full = Vector3::from(normal).norm();
+        let n = Vector3::new(normal[0], normal[1], 0.0);
+        if !(n.norm() > 1e-12 * full) {
+            return None;
+        }
+        let n = n / n.norm();
+        let h = n.cross(&Vector3::z());
+        Some(Plane { horizontal: [h.x, h.y, h.z], vertical: [0.0, 0.0, 1.0] })
+    }
+
+    /// The plane's right-handed frame as the columns of a rotation: horizontal, depth `vertical × horizontal`
+    /// (away from the viewer, i.e. from the base for a plane facing it), vertical. The default arm's frontal
+    /// plane gives the identity (x, y, z); the Panda's and the iiwa's default plane (-y, x, z). A contact
+    /// obstacle is placed along these axes ([`crate::contact::Obstacle`]).
+    pub fn frame(&self) -> Matrix3<f64> {
+        let (h, v) = (Vector3::from(self.horizontal), Vector3::from(self.vertical));
+        Matrix3::from_columns(&[h, v.cross(&h), v])
     }
 }
 
@@ -45,8 +68,9 @@ impl Default for Plane {
 pub enum TrajectoryConfig {
     /// A Lissajous figure-8 `p = x_0 + a sin θ h + b sin 2θ v`: 2a wide and 2b tall, through its start point at
     /// its centre. The paper runs it at 8, 4 and 2 s per cycle and gives no size: the default is 0.2 m x 0.1 m
-    /// (a = 0.1, b = 0.05) in the frontal plane, which the default arm reaches with every joint at least
-    /// 0.38 rad from its limits (see `models/sarcos_master_arm.urdf`).
+    /// (a = 0.1, b = 0.05) in the vertical plane facing the robot's base ([`crate::Robot::default_plane`]; the
+    /// default arm's frontal plane), which the default arm reaches with every joint at least 0.38 rad from its
+    /// limits (see `models/sarcos_master_arm.urdf`).
     Figure8 {
         /// Half-width a (m).
         half_width: f64,
@@ -56,8 +80,10 @@ pub enum TrajectoryConfig {
         period: f64,
         /// Whole cycles after the start-up ramp.
         cycles: u32,
-        /// The figure's plane.
-        plane: Plane,
+        /// The figure's plane; `None` (the default, absent in JSON) is the robot's
+        /// [`crate::Robot::default_plane`], which every experiment writes into the configuration it records.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        plane: Option<Plane>,
     },
     /// A circle of radius r through its start point, `p = x_0 + r ((cos θ - 1) h + sin θ v)`.
     Circle {
@@ -67,8 +93,9 @@ pub enum TrajectoryConfig {
         period: f64,
         /// Whole cycles after the start-up ramp.
         cycles: u32,
-        /// The circle's plane.
-        plane: Plane,
+        /// The circle's plane; `None` as for the figure-8.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        plane: Option<Plane>,
     },
     /// A minimum-jerk move `p = x_0 + d (10 s³ - 15 s⁴ + 6 s⁵)`, `s = t / T`, then a hold of the same length.
     MinimumJerk {
@@ -82,7 +109,29 @@ pub enum TrajectoryConfig {
 impl TrajectoryConfig {
     /// The paper's figure-8 with the default size and plane, at `period` seconds per cycle, two measured cycles.
     pub fn figure8(period: f64) -> Self {
-        TrajectoryConfig::Figure8 { half_width: 0.1, half_height: 0.05, period, cycles: 2, plane: Plane::default() }
+        TrajectoryConfig::Figure8 { half_width: 0.1, half_height: 0.05, period, cycles: 2, plane: None }
+    }
+
+    /// Gives a planar trajectory without a plane the plane `default()` (called only then): what an experiment
+    /// does with [`crate::Robot::default_plane`] before it runs and records the configuration.
+    pub fn resolve_plane(&mut self, default: impl FnOnce() -> Result<Plane, SimError>) -> Result<(), SimError> {
+        if let TrajectoryConfig::Figure8 { plane: plane @ None, .. } | TrajectoryConfig::Circle { plane: plane @ None, .. } = self {
+            *plane = Some(default()?);
+        }
+        Ok(())
+    }
+
+    /// The frame its scene is placed in ([`Plane::frame`]; the base axes for the minimum-jerk move).
+    pub fn scene_frame(&self) -> Matrix3<f64> {
+        match self {
+            TrajectoryConfig::Figure8 { plane: Some(p), .. } | TrajectoryConfig::Circle { plane: Some(p), .. } => p.frame(),
+            _ => Matrix3::identity(),
+        }
+    }
+
+    /// Whether this is a planar trajectory without its plane (see [`TrajectoryConfig::resolve_plane`]).
+    pub fn needs_plane(&self) -> bool {
+        matches!(self, TrajectoryConfig::Figure8 { plane: None, .. } | TrajectoryConfig::Circle { plane: None, .. })
     }
 
     /// The size of the reference's path (m): the larger side of the figure-8 (`2 max(a, b)`), the circle's
@@ -104,7 +153,8 @@ impl TrajectoryConfig {
                 Err(SimError::InvalidConfig(format!("trajectory {what} must be positive and finite, got {v}")))
             }
         };
-        let plane_ok = |p: &Plane| {
+        let plane_ok = |p: &Option<Plane>| {
+            let Some(p) = p else { return Ok(()) };
             let (h, v) = (Vector3::from(p.horizontal), Vector3::from(p.vertical));
             if (h.norm() - 1.0).abs() < 1e-9 && (v.norm() - 1.0).abs() < 1e-9 && h.dot(&v).abs() < 1e-9 {
                 Ok(())
@@ -143,6 +193,8 @@ impl TrajectoryConfig {
 pub struct Trajectory {
     config: TrajectoryConfig,
     start: Vector3<f64>,
+    /// The plane's horizontal and vertical axes (zero for the minimum-jerk move).
+    axes: (Vector3<f64>, Vector3<f64>),
 }
 
 /// Phase θ, its rate and acceleration under the start-up ramp: `θ̇ = ω r(t/T)` for `t < T`, with the
@@ -164,10 +216,24 @@ fn ramped_phase(t: f64, period: f64) -> (f64, f64, f64) {
 }
 
 impl Trajectory {
-    /// The trajectory `config` starting at `start` (world frame).
+    /// The trajectory `config` starting at `start` (world frame). A planar one needs its plane: without one,
+    /// [`crate::Robot::trajectory`] gives it the robot's default.
     pub fn new(config: TrajectoryConfig, start: Vector3<f64>) -> Result<Self, SimError> {
         config.validate()?;
-        Ok(Trajectory { config, start })
+        let axes = match &config {
+            TrajectoryConfig::Figure8 { plane, .. } | TrajectoryConfig::Circle { plane, .. } => {
+                let p = plane.ok_or_else(|| {
+                    SimError::InvalidConfig(
+                        "trajectory.plane is not given: its default is the robot's (Robot::trajectory, Python \
+                         Trajectory.for_robot), or give one"
+                            .into(),
+                    )
+                })?;
+                (Vector3::from(p.horizontal), Vector3::from(p.vertical))
+            }
+            TrajectoryConfig::MinimumJerk { .. } => (Vector3::zeros(), Vector3::zeros()),
+        };
+        Ok(Trajectory { config, start, axes })
     }
 
     /// The configuration.
@@ -203,9 +269,9 @@ impl Trajectory {
     /// `x_d(t)`, `ẋ_d(t)`, `ẍ_d(t)`.
     pub fn sample(&self, t: f64) -> TaskSample {
         match &self.config {
-            TrajectoryConfig::Figure8 { half_width: a, half_height: b, period, plane, .. } => {
+            TrajectoryConfig::Figure8 { half_width: a, half_height: b, period, .. } => {
                 let (th, w, dw) = ramped_phase(t, *period);
-                let (h, v) = (Vector3::from(plane.horizontal), Vector3::from(plane.vertical));
+                let (h, v) = self.axes;
                 let (s1, c1) = th.sin_cos();
                 let (s2, c2) = (2.0 * th).sin_cos();
                 // d/dt sin θ = cos θ θ̇ ;  d²/dt² sin θ = -sin θ θ̇² + cos θ θ̈
@@ -214,9 +280,9 @@ impl Trajectory {
                 let ddp = h * (a * (-s1 * w * w + c1 * dw)) + v * (2.0 * b * (-2.0 * s2 * w * w + c2 * dw));
                 TaskSample { x: self.start + p, xd: dp, xdd: ddp }
             }
-            TrajectoryConfig::Circle { radius: r, period, plane, .. } => {
+            TrajectoryConfig::Circle { radius: r, period, .. } => {
                 let (th, w, dw) = ramped_phase(t, *period);
-                let (h, v) = (Vector3::from(plane.horizontal), Vector3::from(plane.vertical));
+                let (h, v) = self.axes;
                 let (s, c) = th.sin_cos();
                 let p = h * (r * (c - 1.0)) + v * (r * s);
                 let dp = h * (-r * s * w) + v * (r * c * w);
@@ -241,12 +307,16 @@ impl Trajectory {
 mod tests {
     use super::*;
 
+    const XZ: Option<Plane> = Some(Plane { horizontal: [1.0, 0.0, 0.0], vertical: [0.0, 0.0, 1.0] });
+
     fn all() -> Vec<Trajectory> {
         let start = Vector3::new(0.4, 0.44, 0.02);
+        let mut figure8 = TrajectoryConfig::figure8(2.0);
+        figure8.resolve_plane(|| Ok(XZ.unwrap())).unwrap();
         vec![
-            Trajectory::new(TrajectoryConfig::figure8(2.0), start).unwrap(),
+            Trajectory::new(figure8, start).unwrap(),
             Trajectory::new(
-                TrajectoryConfig::Circle { radius: 0.08, period: 3.0, cycles: 1, plane: Plane::default() },
+                TrajectoryConfig::Circle { radius: 0.08, period: 3.0, cycles: 1, plane: XZ },
                 start,
             )
             .unwrap(),
@@ -319,8 +389,32 @@ mod tests {
             half_height: 0.05,
             period: 2.0,
             cycles: 1,
-            plane: Plane { horizontal: [1.0, 0.0, 0.0], vertical: [1.0, 0.0, 0.0] },
+            plane: Some(Plane { horizontal: [1.0, 0.0, 0.0], vertical: [1.0, 0.0, 0.0] }),
         };
         assert!(Trajectory::new(skew, start).is_err());
+        // A planar trajectory without its plane cannot be placed on its own.
+        let err = Trajectory::new(TrajectoryConfig::figure8(2.0), start).unwrap_err().to_string();
+        assert!(err.contains("trajectory.plane is not given"), "{err}");
+    }
+
+    #[test]
+    fn the_plane_facing_a_direction_is_vertical_with_the_stated_handedness() {
+        // The default arm's frontal plane faces its forward axis y.
+        assert_eq!(Plane::facing([0.0, 1.0, 0.0]), XZ);
+        // Facing +x (the Panda's and the iiwa's hand at rest): horizontal -y, to the right seen from the base.
+        let p = Plane::facing([0.3, 0.0, 0.5]).unwrap();
+        assert_eq!(p, Plane { horizontal: [0.0, -1.0, 0.0], vertical: [0.0, 0.0, 1.0] });
+        let n = Vector3::new(1.0, 1.0, 0.0).normalize();
+        let p = Plane::facing([1.0, 1.0, 2.0]).unwrap();
+        let (h, v) = (Vector3::from(p.horizontal), Vector3::from(p.vertical));
+        assert!((h.cross(&v) + n).norm() < 1e-15 && h.dot(&n).abs() < 1e-15 && (h.norm() - 1.0).abs() < 1e-15);
+        // Straight up: no vertical plane faces it.
+        assert_eq!(Plane::facing([0.0, 0.0, 1.0]), None);
+        assert_eq!(Plane::facing([1e-14, 0.0, 1.0]), None);
+        // The scene frame: the identity on the default arm's plane, right-handed on any.
+        assert_eq!(XZ.unwrap().frame(), Matrix3::identity());
+        let f = p.frame();
+        assert!((f.determinant() - 1.0).abs() < 1e-15 && (f.transpose() * f - Matrix3::identity()).norm() < 1e-15);
+        assert!((f.column(1) - n).norm() < 1e-15, "depth = the facing direction: {f}");
     }
 }

@@ -5,12 +5,12 @@ use taskspace_controllers::{Gains, Law};
 use taskspace_sim::config::from_value;
 use taskspace_sim::identification::IdentificationConfig;
 use taskspace_sim::{
-    run_experiment, run_table, Condition, ControllerModel, ExperimentConfig, Obstacle, Plane, PlantConfig, Push, Robot,
+    run_experiment, run_table, Condition, ControllerModel, ExperimentConfig, Obstacle, PlantConfig, Push, Robot,
     RobotDescription, SensorConfig, TrajectoryConfig, VisionConfig,
 };
 
 fn fast_once() -> TrajectoryConfig {
-    TrajectoryConfig::Figure8 { half_width: 0.1, half_height: 0.05, period: 2.0, cycles: 1, plane: Plane::default() }
+    TrajectoryConfig::Figure8 { half_width: 0.1, half_height: 0.05, period: 2.0, cycles: 1, plane: None }
 }
 
 #[test]
@@ -111,12 +111,12 @@ fn every_configuration_struct_rejects_unknown_fields_with_their_path() {
     misspelt(&ControllerModel::Perturbed { magnitude: 0.2 }, "controller_model", &[], "controller_model");
     for trajectory in [
         TrajectoryConfig::figure8(2.0),
-        TrajectoryConfig::Circle { radius: 0.05, period: 2.0, cycles: 1, plane: Plane::default() },
+        TrajectoryConfig::Circle { radius: 0.05, period: 2.0, cycles: 1, plane: None },
         TrajectoryConfig::MinimumJerk { displacement: [0.1, 0.0, 0.0], duration: 1.0 },
     ] {
         misspelt(&trajectory, "trajectory", &[], "trajectory");
     }
-    misspelt(&Plane::default(), "plane", &[], "plane");
+    misspelt(&taskspace_sim::robot::DEFAULT_ARM_PLANE, "plane", &[], "plane");
     misspelt(&Gains::default(), "gains", &[], "gains");
 }
 
@@ -190,7 +190,7 @@ fn limit_excursions_are_reported() {
     assert_eq!((m.limits.position.time, m.limits.velocity.time, m.limits.torque.time), (0.0, 0.0, 0.0), "{:?}", m.limits);
     // ... and a figure-8 three times as large at 1 s a cycle drives joints past their velocity and position
     // limits: both are reported with their joint.
-    let big = TrajectoryConfig::Figure8 { half_width: 0.3, half_height: 0.15, period: 1.0, cycles: 1, plane: Plane::default() };
+    let big = TrajectoryConfig::Figure8 { half_width: 0.3, half_height: 0.15, period: 1.0, cycles: 1, plane: None };
     let m = run_experiment(&arm, &ExperimentConfig { trajectory: big, ..config }, None).unwrap().metrics;
     assert!(m.limits.velocity.time > 0.0 && m.limits.velocity.excess > 0.0 && m.limits.velocity.joint.is_some(), "{:?}", m.limits);
     assert!(m.limits.position.time > 0.0 && m.limits.position.joint.is_some(), "{:?}", m.limits);
@@ -224,8 +224,62 @@ fn a_trajectory_beyond_the_arms_reach_is_refused_before_the_run() {
     let arm = Robot::default_arm();
     let (_, reach) = arm.reach().unwrap();
     assert!(reach > 0.5 && reach < 1.5, "{reach}");
-    let far = TrajectoryConfig::Figure8 { half_width: 2.0, half_height: 0.05, period: 2.0, cycles: 1, plane: Plane::default() };
+    let far = TrajectoryConfig::Figure8 { half_width: 2.0, half_height: 0.05, period: 2.0, cycles: 1, plane: None };
     let config = ExperimentConfig::new(&arm, Law::Acc2, far, Condition::ideal()).unwrap();
     let err = run_experiment(&arm, &config, None).unwrap_err().to_string();
     assert!(err.contains("beyond its reach"), "{err}");
+}
+
+/// The figure-8's default plane faces each arm's base and every result records it (issue 12 item 4): the
+/// default arm keeps its frontal x-z plane; the Panda's and the iiwa's hands rest straight in front of their
+/// bases along x, so theirs is the y-z plane with the horizontal axis -y (to the right seen from the base). On
+/// main the plane was x-z on every arm and the record said nothing.
+#[test]
+fn the_figure8_faces_the_base_of_each_arm_and_the_record_says_in_which_plane() {
+    use taskspace_sim::robot::DEFAULT_ARM_PLANE;
+    let plane_of = |c: &TrajectoryConfig| match c {
+        TrajectoryConfig::Figure8 { plane, .. } => *plane,
+        other => panic!("{other:?}"),
+    };
+    let bare = fast_once();
+    assert_eq!(plane_of(&bare), None);
+    let arm = Robot::default_arm();
+    let config = ExperimentConfig { trajectory: bare.clone(), ..ExperimentConfig::new(&arm, Law::Vel, fast_once(), Condition::ideal()).unwrap() };
+    assert_eq!(plane_of(&run_experiment(&arm, &config, None).unwrap().config.trajectory), Some(DEFAULT_ARM_PLANE));
+    for name in ["panda", "iiwa"] {
+        let robot = Robot::bundled(name).unwrap();
+        let plane = robot.default_plane().unwrap();
+        assert!((plane.horizontal[0].abs() + (plane.horizontal[1] + 1.0).abs() + plane.horizontal[2].abs()) < 1e-12, "{name}: {plane:?}");
+        assert_eq!(plane.vertical, [0.0, 0.0, 1.0]);
+        let config = ExperimentConfig::new(&robot, Law::Acc2, bare.clone(), Condition::ideal()).unwrap();
+        assert_eq!(plane_of(&config.trajectory), Some(plane), "{name}: ExperimentConfig::new records the plane");
+        // A configuration without it (hand-written, or from JSON) runs in the same plane and records it; the
+        // figure passes the reach check and spans 0.2 m along y and nothing along x.
+        let result = run_experiment(&robot, &ExperimentConfig { trajectory: bare.clone(), ..config.clone() }, None).unwrap();
+        assert_eq!(plane_of(&result.config.trajectory), Some(plane));
+        assert!(result.metrics.diverged_at.is_none(), "{name}: {:?}", result.metrics.divergence);
+        let column = |axis: usize| result.series.x_d.iter().skip(axis).step_by(3).copied();
+        let span = |axis: usize| column(axis).fold(f64::MIN, f64::max) - column(axis).fold(f64::MAX, f64::min);
+        assert!(span(0) < 1e-12 && (span(1) - 0.2).abs() < 1e-3 && (span(2) - 0.1).abs() < 1e-3, "{name}: {} {} {}", span(0), span(1), span(2));
+        // A plane the user gives wins.
+        let given = TrajectoryConfig::Figure8 { half_width: 0.1, half_height: 0.05, period: 2.0, cycles: 1, plane: Some(DEFAULT_ARM_PLANE) };
+        let result = run_experiment(&robot, &ExperimentConfig { trajectory: given, ..config }, None).unwrap();
+        assert_eq!(plane_of(&result.config.trajectory), Some(DEFAULT_ARM_PLANE));
+    }
+    // A task point at rest right above the base (the Panda's, moved back over the base by its offset in the
+    // hand frame, whose x is world x at rest): no plane faces the base, refused before the run, with advice.
+    let panda = Robot::bundled("panda").unwrap();
+    let over = Robot::from_urdf_text(
+        taskspace_sim::robot::PANDA_URDF,
+        "",
+        &panda.task_frame,
+        [-panda.rest_task_position().unwrap().x, 0.0, 0.0],
+        panda.rest.clone(),
+    )
+    .unwrap();
+    assert!(over.rest_task_position().unwrap().xy().norm() < 1e-12);
+    let err = over.default_plane().unwrap_err().to_string();
+    assert!(err.contains("no vertical plane faces the base") && err.contains("give trajectory.plane"), "{err}");
+    let err = ExperimentConfig::new(&over, Law::Acc2, fast_once(), Condition::ideal()).unwrap_err().to_string();
+    assert!(err.contains("no vertical plane faces the base"), "{err}");
 }

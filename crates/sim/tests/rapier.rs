@@ -159,7 +159,7 @@ fn the_obstacle_blocks_the_hand_then_tracking_recovers_and_law_1_winds_up() {
     let condition = fast_obstacle();
     let o: Obstacle = condition.obstacle.clone().unwrap();
     let rest_point: [f64; 3] = Robot::default_arm().rest_task_position().unwrap().into();
-    let face = o.center_at(&rest_point, 0.0)[0] - o.half_extents[0] - o.contact_radius;
+    let face = o.center_at(&rest_point, &nalgebra::Matrix3::identity(), 0.0)[0] - o.half_extents[0] - o.contact_radius;
     for law in [Law::VelInt, Law::Khatib] {
         let r = contact_run(law, condition.clone(), 2.0);
         let s = &r.series;

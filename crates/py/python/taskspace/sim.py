@@ -104,8 +104,10 @@ def _condition(name: Union[str, Mapping[str, Any]], overrides: Mapping[str, Any]
 
 
 def figure8(period: float = 2.0, **overrides: Any) -> dict:
-    """The paper's figure-8 reference at ``period`` seconds per cycle (0.2 m x 0.1 m, frontal plane, two measured
-    cycles), with ``overrides`` merged in (``half_width``, ``half_height``, ``cycles``, ``plane``)."""
+    """The paper's figure-8 reference at ``period`` seconds per cycle (0.2 m x 0.1 m, two measured cycles), with
+    ``overrides`` merged in (``half_width``, ``half_height``, ``cycles``, ``plane``). Without a ``plane`` it runs
+    in the robot's default plane, the vertical plane facing the base (the default arm's frontal x-z plane; see
+    ``taskspace_sim::robot``), which :func:`experiment_config` writes into the configuration."""
     return _merge(json.loads(_native.figure8_json(float(period))), overrides)
 
 
@@ -295,7 +297,8 @@ class SimResult:
 
     @property
     def plane(self) -> np.ndarray:
-        """The trajectory's plane axes (2, 3): horizontal, vertical (world x and z by default)."""
+        """The trajectory's plane axes (2, 3): horizontal, vertical (every result records them; a record from
+        before planes followed the robot has none and ran in world x and z)."""
         plane = self.config["trajectory"].get("plane", {"horizontal": [1, 0, 0], "vertical": [0, 0, 1]})
         return np.array([plane["horizontal"], plane["vertical"]], dtype=np.float64)
 

@@ -81,7 +81,7 @@ struct Args {
     /// Joint velocity noise (rad/s, standard deviation).
     #[arg(long)]
     v_noise: Option<f64>,
-    /// Multiplier of the URDF joint friction (0: none).
+    /// Multiplier of the joint friction (the URDF's, or the condition's floor where the URDF has less; 0: none).
     #[arg(long)]
     friction: Option<f64>,
     /// Measure joint velocities by differences of the noisy positions instead of a velocity sensor.

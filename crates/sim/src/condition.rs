@@ -3,7 +3,10 @@
 //! - `ideal`: the controller knows the plant exactly; no valve lag, no friction, no noise, control at 500 Hz.
 //!   The paper: "in numerical simulations, all the controllers worked equally well".
 //! - `hydraulic`: what made the laws differ on the real arm: a controller model with 20 % inertial errors, a
-//!   5 ms valve lag, the URDF's joint friction (unknown to the controller), and encoder noise.
+//!   5 ms valve lag, joint friction unknown to the controller (the URDF's, with a floor of Coulomb 0.2 % of the
+//!   effort limit and viscous 1 % of effort / velocity limit for URDFs without friction:
+//!   [`FrictionFloor::HYDRAULIC`], recorded in the condition; the default arm's URDF friction lies above it),
+//!   and encoder noise.
 //!
 //! - `contact`: `ideal` simulated by rapier, with a rigid box that blocks the right lobe of the medium (4 s)
 //!   figure-8 on the default arm (passes at 2-3.6 s and 6.1-7.9 s) until 7 s, while the hand presses on it
@@ -28,7 +31,7 @@ use serde::{Deserialize, Serialize};
 use crate::actuator::{ActuatorConfig, HydraulicConfig};
 use crate::contact::{Obstacle, Push};
 use crate::error::SimError;
-use crate::plant::{Integrator, JointLimitMode, PlantConfig};
+use crate::plant::{FrictionFloor, Integrator, JointLimitMode, PlantConfig};
 use crate::sensor::SensorConfig;
 
 /// Where the controller's model comes from.
@@ -119,6 +122,7 @@ impl Condition {
                 rate_hz: 2000.0,
                 valve_time_constant: 0.0,
                 friction_scale: 0.0,
+                friction_floor: None,
                 coulomb_smoothing: 0.05,
                 torque_limit_scale: 1.0,
                 joint_limits: JointLimitMode::Spring { stiffness: 500.0, damping: 5.0 },
@@ -132,12 +136,19 @@ impl Condition {
     }
 
     /// The conditions of a hydraulic arm with an identified model: 20 % model error, 5 ms valve lag, the URDF's
-    /// friction, encoder noise of 1e-4 rad and velocity noise of 0.01 rad/s, control at 500 Hz.
+    /// friction with the floor [`FrictionFloor::HYDRAULIC`] (which joints it applies to:
+    /// [`PlantConfig::joint_friction`]), encoder noise of 1e-4 rad and velocity noise of 0.01 rad/s, control at
+    /// 500 Hz.
     pub fn hydraulic() -> Self {
         Condition {
             name: "hydraulic".into(),
             control_rate_hz: 500.0,
-            plant: PlantConfig { valve_time_constant: 0.005, friction_scale: 1.0, ..PlantConfig::default() },
+            plant: PlantConfig {
+                valve_time_constant: 0.005,
+                friction_scale: 1.0,
+                friction_floor: Some(FrictionFloor::HYDRAULIC),
+                ..PlantConfig::default()
+            },
             controller_model: ControllerModel::Perturbed { magnitude: 0.2 },
             sensors: SensorConfig { q_noise_std: 1e-4, v_noise_std: 0.01, ..SensorConfig::default() },
             engine: Engine::Native,

@@ -69,7 +69,7 @@ pub use experiment::{
 pub use limits::{LimitExcess, LimitMetrics};
 pub use metrics::{Metrics, TimeSeries};
 pub use model_error::perturb_model;
-pub use plant::{Integrator, JointLimitMode, NativePlant, Plant, PlantConfig};
+pub use plant::{FrictionFloor, Integrator, JointFriction, JointLimitMode, NativePlant, Plant, PlantConfig};
 pub use rapier_plant::RapierPlant;
 pub use robot::{Robot, RobotDescription};
 pub use sensor::{SensorConfig, Sensors, TaskMeasurement, VisionConfig};

@@ -22,7 +22,9 @@
 //! arm: 1.50 against 1.59 µs in `cargo bench -p taskspace-dynamics`), and the two agree to round-off.
 //!
 //! Friction is viscous plus Coulomb, `b v + f_c tanh(v / v_s)`, the tanh a smooth sign with width `v_s` that
-//! keeps the ODE smooth enough for RK4. Joint limits act as a stiff spring-damper beyond the URDF limits.
+//! keeps the ODE smooth enough for RK4: `friction_scale` x the URDF's `<dynamics damping friction>`, or x a
+//! [`FrictionFloor`] derived from the joint's limits where the URDF gives less ([`PlantConfig::joint_friction`]).
+//! Joint limits act as a stiff spring-damper beyond the URDF limits.
 
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
@@ -76,8 +78,12 @@ pub struct PlantConfig {
     /// With RK4 it must be 0 or at least the plant step `1 / rate_hz` (RK4 on the lag is unstable from
     /// `h / T_v = 2.78` and already 2 % off the exponential at 1; raise the rate for a shorter lag).
     pub valve_time_constant: f64,
-    /// Multiplies the URDF `<dynamics damping friction>` of every joint, default 1; 0 removes friction.
+    /// Multiplies the URDF `<dynamics damping friction>` of every joint (or the floor, where it applies),
+    /// default 1; 0 removes friction.
     pub friction_scale: f64,
+    /// A floor under the URDF's friction for URDFs that give none ([`FrictionFloor`]); default none (the
+    /// URDF's friction as it is). The `hydraulic` preset sets [`FrictionFloor::HYDRAULIC`].
+    pub friction_floor: Option<FrictionFloor>,
     /// Width `v_s` of the smooth Coulomb sign `tanh(v / v_s)` in rad/s, default 0.05.
     pub coulomb_smoothing: f64,
     /// Torque saturation as a multiple of the URDF effort limit, default 1; `f64::INFINITY` disables it.
@@ -94,6 +100,7 @@ impl Default for PlantConfig {
             actuator: ActuatorConfig::Valve {},
             valve_time_constant: 0.005,
             friction_scale: 1.0,
+            friction_floor: None,
             coulomb_smoothing: 0.05,
             torque_limit_scale: 1.0,
             joint_limits: JointLimitMode::Spring { stiffness: 500.0, damping: 5.0 },
@@ -101,7 +108,66 @@ impl Default for PlantConfig {
     }
 }
 
+/// A floor under each joint's friction, from the joint's limits, for URDFs without friction: the Panda's gives
+/// Coulomb 0 and viscous 0.003 N m s/rad, the iiwa's Coulomb 0, where a hydraulic (or geared) joint has some.
+/// Joint i's Coulomb friction is at least `coulomb` x its effort limit, its viscous friction at least `viscous`
+/// x effort / velocity limit (the viscous torque at the speed limit is then that fraction of the effort limit);
+/// a joint without a finite positive limit gets no floor for it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionFloor {
+    /// Coulomb friction floor as a fraction of the effort limit.
+    pub coulomb: f64,
+    /// Viscous friction floor as a fraction of effort limit / velocity limit.
+    pub viscous: f64,
+}
+
+impl FrictionFloor {
+    /// The `hydraulic` preset's floor: Coulomb 0.2 % of the effort limit, viscous 1 % of effort / velocity.
+    /// Chosen from the default arm's URDF, whose smallest ratios are 0.25 % (Coulomb, wrist: 0.05 N m of 20) and
+    /// 1.5 % (viscous, shoulder: 0.5 N m s/rad of 100 N m / 3 rad/s): below both, so the default arm's friction
+    /// is its URDF's on every joint. On the Panda: Coulomb 0.174 N m (joints 1-4) and 0.024 N m (5-7), viscous
+    /// 0.40 and 0.046 N m s/rad; on the iiwa Coulomb 0.6 N m, viscous its URDF's 0.5 (above the floor's 0.3).
+    pub const HYDRAULIC: FrictionFloor = FrictionFloor { coulomb: 0.002, viscous: 0.01 };
+}
+
+/// One joint's friction under a [`PlantConfig`] and where it comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointFriction {
+    /// Viscous friction b (N m s/rad).
+    pub viscous: f64,
+    /// Coulomb friction f_c (N m).
+    pub coulomb: f64,
+    /// Whether the viscous part is the floor's (the URDF's damping was below it).
+    pub viscous_from_floor: bool,
+    /// Whether the Coulomb part is the floor's (the URDF's friction was below it).
+    pub coulomb_from_floor: bool,
+}
+
 impl PlantConfig {
+    /// Each joint's friction: `friction_scale` x the larger of the URDF's value and the floor's, with which of
+    /// the two applied.
+    pub fn joint_friction(&self, model: &Model) -> Vec<JointFriction> {
+        let per = |fraction: f64, limit: f64| if limit.is_finite() && limit > 0.0 { fraction * limit } else { 0.0 };
+        model
+            .joints()
+            .iter()
+            .map(|j| {
+                let (effort, speed) = (j.limits.effort, j.limits.velocity);
+                let floor = self.friction_floor.map_or((0.0, 0.0), |f| {
+                    (per(f.viscous, if speed.is_finite() && speed > 0.0 { effort / speed } else { f64::NAN }), per(f.coulomb, effort))
+                });
+                let (viscous_from_floor, coulomb_from_floor) = (floor.0 > j.damping, floor.1 > j.friction);
+                JointFriction {
+                    viscous: self.friction_scale * if viscous_from_floor { floor.0 } else { j.damping },
+                    coulomb: self.friction_scale * if coulomb_from_floor { floor.1 } else { j.friction },
+                    viscous_from_floor,
+                    coulomb_from_floor,
+                }
+            })
+            .collect()
+    }
+
     /// Checks that every number is usable.
     pub fn validate(&self) -> Result<(), SimError> {
         let bad = |what: &str, v: f64| SimError::InvalidConfig(format!("plant {what} must be positive, got {v}"));
@@ -122,6 +188,14 @@ impl PlantConfig {
         }
         if !(self.friction_scale.is_finite() && self.friction_scale >= 0.0) {
             return Err(bad("friction_scale", self.friction_scale));
+        }
+        if let Some(f) = self.friction_floor {
+            if !(f.coulomb.is_finite() && f.coulomb >= 0.0 && f.viscous.is_finite() && f.viscous >= 0.0) {
+                return Err(SimError::InvalidConfig(format!(
+                    "plant friction_floor needs finite non-negative fractions, got coulomb {} and viscous {}",
+                    f.coulomb, f.viscous
+                )));
+            }
         }
         if !(self.coulomb_smoothing.is_finite() && self.coulomb_smoothing > 0.0) {
             return Err(bad("coulomb_smoothing", self.coulomb_smoothing));

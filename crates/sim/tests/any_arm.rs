@@ -100,6 +100,7 @@ fn every_configuration_struct_rejects_unknown_fields_with_their_path() {
     misspelt(&contact, "condition", &["push"], "condition.push");
     misspelt(&Condition::ideal(), "condition", &["plant", "joint_limits", "spring"], "condition.plant.joint_limits.spring");
     misspelt(&PlantConfig::default(), "plant", &[], "plant");
+    misspelt(&Condition::hydraulic(), "condition", &["plant", "friction_floor"], "condition.plant.friction_floor");
     misspelt(&SensorConfig::default(), "sensors", &[], "sensors");
     misspelt(&Obstacle::clone(contact.obstacle.as_ref().unwrap()), "obstacle", &[], "obstacle");
     misspelt(&IdentificationConfig::default(), "identification", &[], "identification");
@@ -282,4 +283,42 @@ fn the_figure8_faces_the_base_of_each_arm_and_the_record_says_in_which_plane() {
     assert!(err.contains("no vertical plane faces the base") && err.contains("give trajectory.plane"), "{err}");
     let err = ExperimentConfig::new(&over, Law::Acc2, fast_once(), Condition::ideal()).unwrap_err().to_string();
     assert!(err.contains("no vertical plane faces the base"), "{err}");
+}
+
+/// `hydraulic`'s friction on a URDF without friction (issue 12 item 4): the floor from the joint limits applies
+/// where the URDF gives less, and only there. On main the Panda's friction under `hydraulic` was its URDF's
+/// Coulomb 0 and viscous 0.003 N m s/rad.
+#[test]
+fn hydraulic_friction_has_a_floor_from_the_joint_limits_where_the_urdf_has_none() {
+    use taskspace_sim::FrictionFloor;
+    let plant = Condition::hydraulic().plant;
+    assert_eq!(plant.friction_floor, Some(FrictionFloor::HYDRAULIC));
+    // The default arm: its URDF's friction on every joint, unchanged.
+    let arm = Robot::default_arm();
+    for (f, j) in plant.joint_friction(&arm.model).iter().zip(arm.model.joints()) {
+        assert_eq!((f.viscous, f.coulomb, f.viscous_from_floor, f.coulomb_from_floor), (j.damping, j.friction, false, false), "{}", j.name);
+    }
+    // The Panda: the floor on every joint (Coulomb 0.2 % of the effort limit, viscous 1 % of effort / velocity).
+    let panda = Robot::bundled("panda").unwrap();
+    for (f, j) in plant.joint_friction(&panda.model).iter().zip(panda.model.joints()) {
+        assert!(f.coulomb_from_floor && f.viscous_from_floor, "{}: {f:?}", j.name);
+        assert!((f.coulomb - 0.002 * j.limits.effort).abs() < 1e-15, "{}: {f:?}", j.name);
+        assert!((f.viscous - 0.01 * j.limits.effort / j.limits.velocity).abs() < 1e-15, "{}: {f:?}", j.name);
+    }
+    assert!((plant.joint_friction(&panda.model)[0].coulomb - 0.174).abs() < 1e-12);
+    // The iiwa: the floor's Coulomb 0.6 N m, its URDF's viscous 0.5 (above the floor's 0.3).
+    let iiwa = Robot::bundled("iiwa").unwrap();
+    for f in plant.joint_friction(&iiwa.model) {
+        assert!(f.coulomb_from_floor && !f.viscous_from_floor && (f.coulomb - 0.6).abs() < 1e-12 && f.viscous == 0.5, "{f:?}");
+    }
+    // friction_scale scales the floor too, and 0 still removes all friction.
+    let none = taskspace_sim::PlantConfig { friction_scale: 0.0, ..plant.clone() };
+    assert!(none.joint_friction(&panda.model).iter().all(|f| f.viscous == 0.0 && f.coulomb == 0.0));
+    // It acts on the Panda: the same run without the floor tracks differently.
+    let config = ExperimentConfig::new(&panda, Law::Khatib, fast_once(), Condition::hydraulic()).unwrap();
+    let with = run_experiment(&panda, &config, None).unwrap().metrics.rms_error.unwrap();
+    let mut bare = config.clone();
+    bare.condition.plant.friction_floor = None;
+    let without = run_experiment(&panda, &bare, None).unwrap().metrics.rms_error.unwrap();
+    assert!((with - without).abs() > 1e-5, "RMS with the floor {:.4} mm, without {:.4} mm", with * 1e3, without * 1e3);
 }

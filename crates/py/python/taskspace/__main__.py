@@ -61,7 +61,7 @@ def _common(p: argparse.ArgumentParser, default_condition: str = "ideal", why: s
                       help="physics engine: native (this project's ABA and RK4) or rapier; default the condition's")
     cond.add_argument("--control-rate", type=float, default=None, metavar="HZ", help="control rate (a divisor of the plant rate)")
     cond.add_argument("--valve-lag", type=float, default=None, metavar="SECONDS", help="valve time constant (0: no lag)")
-    cond.add_argument("--friction", type=float, default=None, metavar="SCALE", help="multiplier of the URDF joint friction (0: none)")
+    cond.add_argument("--friction", type=float, default=None, metavar="SCALE", help="multiplier of the joint friction (the URDF's, or the floor where it has less; 0: none)")
     cond.add_argument("--q-noise", type=float, default=None, metavar="RAD", help="joint position noise (standard deviation)")
     cond.add_argument("--v-noise", type=float, default=None, metavar="RAD_S", help="joint velocity noise (standard deviation)")
     cond.add_argument("--velocity-from-differences", action="store_true",

@@ -17,9 +17,9 @@ use crate::plant::{JointLimitMode, PlantConfig};
 /// Per-joint constants of friction, saturation and limits, taken from the true model and the configuration.
 #[derive(Clone, Debug)]
 pub(crate) struct Joints {
-    /// Viscous friction b (N m s/rad), the URDF damping times `friction_scale`.
+    /// Viscous friction b (N m s/rad) ([`PlantConfig::joint_friction`]).
     viscous: Vec<f64>,
-    /// Coulomb friction f_c (N m), the URDF friction times `friction_scale`.
+    /// Coulomb friction f_c (N m) ([`PlantConfig::joint_friction`]).
     coulomb: Vec<f64>,
     /// Saturation τ_max (N m), the URDF effort times `torque_limit_scale`.
     effort: Vec<f64>,
@@ -30,9 +30,10 @@ pub(crate) struct Joints {
 impl Joints {
     /// The constants of `model`'s joints under `config`.
     pub(crate) fn new(model: &Model, config: &PlantConfig) -> Self {
+        let friction = config.joint_friction(model);
         Joints {
-            viscous: model.joints().iter().map(|j| j.damping * config.friction_scale).collect(),
-            coulomb: model.joints().iter().map(|j| j.friction * config.friction_scale).collect(),
+            viscous: friction.iter().map(|f| f.viscous).collect(),
+            coulomb: friction.iter().map(|f| f.coulomb).collect(),
             effort: model.joints().iter().map(|j| j.limits.effort * config.torque_limit_scale).collect(),
             lower: model.joints().iter().map(|j| j.limits.lower).collect(),
             upper: model.joints().iter().map(|j| j.limits.upper).collect(),

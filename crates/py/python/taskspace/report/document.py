@@ -212,6 +212,15 @@ def _ranking_line(name: str, table: dict) -> str:
     return f"Ranking under `{name}` (mean over the speeds of the medians), best first: " + ", ".join(f"{NUMBER[l]}" for l in order) + "."
 
 
+def _friction_text(p: dict) -> str:
+    """The plant's friction: the scale of the URDF's, and the floor from the joint limits if there is one."""
+    floor = p.get("friction_floor")
+    if p["friction_scale"] == 0.0 or floor is None:
+        return f"{p['friction_scale']:g} x URDF"
+    return (f"{p['friction_scale']:g} x URDF, at least Coulomb {100 * floor['coulomb']:g} % of the effort limit and viscous "
+            f"{100 * floor['viscous']:g} % of effort / velocity limit")
+
+
 def _settings_rows(c: dict) -> list:
     model = c["controller_model"]
     if model["kind"] == "perturbed":
@@ -224,7 +233,7 @@ def _settings_rows(c: dict) -> list:
     return [
         model_text,
         f"{1e3 * p['valve_time_constant']:g} ms",
-        f"{p['friction_scale']:g} x URDF",
+        _friction_text(p),
         f"{s['q_noise_std']:g} rad, {s['v_noise_std']:g} rad/s",
         f"{c['control_rate_hz']:g} Hz",
         f"{p['integrator']} at {p['rate_hz']:g} Hz",

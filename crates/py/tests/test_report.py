@@ -41,6 +41,19 @@ def test_every_section_and_figure_is_there(report):
     assert "--quick" in text and "reduced study" in text
 
 
+def test_the_limits_and_the_posture_error_are_in_the_data_and_the_text(report):
+    out, text, study = report
+    record = study["tables"]["hydraulic"]["cells"]["khatib"]["2.0"][0]
+    for key in ("posture_error", "position_limit_time", "velocity_limit_excess", "torque_limit_time"):
+        assert record[key] is not None, key
+    row = next(csv.DictReader((out / "data" / "table_i.csv").open()))
+    assert float(row["posture_error"]) > 0.0 and row["velocity_limit_time"] != ""
+    line = next(line for line in text.splitlines() if line.startswith("Joint limits over the whole run"))
+    for name in ("ideal", "hydraulic", "identified-ls", "identified-consistent"):
+        assert f"`{name}`: " in line, line
+    assert "not recorded" not in line, line
+
+
 def test_data_files_hold_every_run(report):
     out, _text, study = report
     rows = list(csv.DictReader((out / "data" / "table_i.csv").open()))

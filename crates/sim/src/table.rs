@@ -108,6 +108,31 @@ fn cell(m: &Metrics) -> String {
     }
 }
 
+/// A cell's posture error `|q - q_rest|` (RMS over the measured cycles, rad).
+fn posture_cell(m: &Metrics) -> String {
+    match (m.posture_error, m.diverged_at) {
+        (Some(p), _) => format!("{p:.3}"),
+        (None, Some(_)) => "diverged".into(),
+        (None, None) => "no data".into(),
+    }
+}
+
+/// A cell's limit excursions: "within" a run that stayed inside every joint limit, else for each limit it
+/// went beyond, the time beyond it and the worst excess with its joint.
+fn limits_cell(m: &Metrics) -> String {
+    let l = &m.limits;
+    let parts: Vec<String> = [("position", &l.position, "rad"), ("velocity", &l.velocity, "rad/s"), ("torque", &l.torque, "N m")]
+        .into_iter()
+        .filter(|(_, e, _)| e.time > 0.0 || e.excess > 0.0)
+        .map(|(what, e, unit)| format!("{what} {:.2} s, {:.3} {unit} ({})", e.time, e.excess, e.joint.as_deref().unwrap_or("?")))
+        .collect();
+    if parts.is_empty() {
+        "within".into()
+    } else {
+        parts.join("; ")
+    }
+}
+
 impl Table {
     fn laws(&self) -> Vec<Law> {
         let mut laws: Vec<Law> = Vec::new();
@@ -134,15 +159,28 @@ impl Table {
         self.entries.iter().find(|e| e.law == law && e.period == period)
     }
 
-    /// RMS tracking error [mm] like the paper's Table I (which gives metres): a row per speed, a column per law.
+    /// RMS tracking error [mm] like the paper's Table I (which gives metres): a row per speed, a column per law;
+    /// then in the same layout the posture error `|q - q_rest|` (rad) and the joint-limit excursions (time beyond
+    /// and worst excess over the position, velocity and effort limits, [`crate::limits`]).
     pub fn to_markdown(&self) -> String {
-        let laws = self.laws();
         let mut out = format!(
-            "RMS task error [mm], condition `{}`, robot `{}`, seed {}\n\n| speed |",
+            "RMS task error [mm], condition `{}`, robot `{}`, seed {}\n\n",
             self.condition.name,
             self.robot.label(),
             self.seed
         );
+        out += &self.grid(cell);
+        out += "\nPosture error |q - q_rest| [rad], RMS over the measured cycles\n\n";
+        out += &self.grid(posture_cell);
+        out += "\nJoint limits over the whole run: time beyond, worst excess (joint); \"within\" if inside every limit\n\n";
+        out += &self.grid(limits_cell);
+        out
+    }
+
+    /// A Markdown table of `text` of each cell's metrics: a row per speed, a column per law.
+    fn grid(&self, text: fn(&Metrics) -> String) -> String {
+        let laws = self.laws();
+        let mut out = String::from("| speed |");
         for law in &laws {
             out += &format!(" {}) {} |", law.paper_number(), law);
         }
@@ -152,7 +190,7 @@ impl Table {
         for period in self.periods() {
             out += &format!("| {} |", speed_name(period));
             for &law in &laws {
-                out += &format!(" {} |", self.get(law, period).map_or("-".into(), |e| cell(&e.metrics)));
+                out += &format!(" {} |", self.get(law, period).map_or("-".into(), |e| text(&e.metrics)));
             }
             out += "\n";
         }

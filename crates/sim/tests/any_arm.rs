@@ -191,10 +191,33 @@ fn limit_excursions_are_reported() {
     assert_eq!((m.limits.position.time, m.limits.velocity.time, m.limits.torque.time), (0.0, 0.0, 0.0), "{:?}", m.limits);
     // ... and a figure-8 three times as large at 1 s a cycle drives joints past their velocity and position
     // limits: both are reported with their joint.
+    let within = m.clone();
     let big = TrajectoryConfig::Figure8 { half_width: 0.3, half_height: 0.15, period: 1.0, cycles: 1, plane: None };
     let m = run_experiment(&arm, &ExperimentConfig { trajectory: big, ..config }, None).unwrap().metrics;
     assert!(m.limits.velocity.time > 0.0 && m.limits.velocity.excess > 0.0 && m.limits.velocity.joint.is_some(), "{:?}", m.limits);
     assert!(m.limits.position.time > 0.0 && m.limits.position.joint.is_some(), "{:?}", m.limits);
+    // The Markdown table shows them (and the posture error) next to the RMS error, not only the CSV.
+    let entry = |period: f64, metrics: &taskspace_sim::Metrics| taskspace_sim::TableEntry { law: Law::Khatib, period, metrics: metrics.clone() };
+    let table = taskspace_sim::Table {
+        robot: arm.description(),
+        condition: Condition::ideal(),
+        gains: arm.default_gains().unwrap(),
+        gains_by_law: Default::default(),
+        seed: 1,
+        entries: vec![entry(2.0, &within), entry(1.0, &m)],
+    };
+    let md = table.to_markdown();
+    let row = |title: &str, speed: &str| {
+        let section = md.split(title).nth(1).unwrap_or_else(|| panic!("no '{title}' in {md}"));
+        section.lines().find(|l| l.starts_with(&format!("| {speed} |"))).unwrap_or_else(|| panic!("{md}")).to_string()
+    };
+    assert_eq!(row("Joint limits", "fast (2 s)"), "| fast (2 s) | within |", "{md}");
+    let over = row("Joint limits", "1 s");
+    let v = &m.limits.velocity;
+    assert!(over.contains(&format!("velocity {:.2} s, {:.3} rad/s ({})", v.time, v.excess, v.joint.as_deref().unwrap())), "{over}");
+    assert!(over.contains("position "), "{over}");
+    assert_eq!(over.contains("torque "), m.limits.torque.time > 0.0, "{over}");
+    assert_eq!(row("Posture error", "fast (2 s)"), format!("| fast (2 s) | {:.3} |", within.posture_error.unwrap()), "{md}");
 }
 
 

@@ -397,7 +397,8 @@ class Table:
         raise KeyError(f"no entry for law {name!r} at period {period!r} in this table")
 
     def to_markdown(self) -> str:
-        """RMS task error [mm] like the paper's Table I: a row per speed, a column per law."""
+        """RMS task error [mm] like the paper's Table I (a row per speed, a column per law), then in the same
+        layout the posture error |q - q_rest| [rad] and the joint-limit excursions (time beyond, worst excess)."""
         return _native.table_markdown(self._json)
 
     def to_csv(self) -> str:

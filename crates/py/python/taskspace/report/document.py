@@ -212,6 +212,41 @@ def _ranking_line(name: str, table: dict) -> str:
     return f"Ranking under `{name}` (mean over the speeds of the medians), best first: " + ", ".join(f"{NUMBER[l]}" for l in order) + "."
 
 
+_LIMIT_UNITS = {"position": "rad", "velocity": "rad/s", "torque": "N m"}
+
+
+def _limits_text(tables: dict) -> str:
+    """Which Table I runs went beyond a joint limit: per condition, law and speed the longest time beyond each
+    limit and the worst excess over the seeds (``taskspace_sim::limits``)."""
+    parts = []
+    for name in TABLE_CONDITIONS:
+        cells = tables[name]["cells"]
+        found = []
+        recorded = True
+        for law in LAWS:
+            for period in PAPER_PERIODS:
+                records = cells[law][str(period)]
+                if any(r.get("position_limit_time") is None for r in records):
+                    recorded = False
+                    continue
+                over = []
+                for kind, unit in _LIMIT_UNITS.items():
+                    time = max(r[f"{kind}_limit_time"] for r in records)
+                    excess = max(r[f"{kind}_limit_excess"] for r in records)
+                    if time > 0.0 or excess > 0.0:
+                        over.append(f"{kind} {time:.2f} s, {excess:.3g} {unit}")
+                if over:
+                    found.append(f"{NUMBER[law]}) {law} at {_SPEEDS[period]}: " + ", ".join(over))
+        if not recorded:
+            parts.append(f"`{name}`: not recorded in this study's data")
+        elif found:
+            parts.append(f"`{name}`: " + "; ".join(found))
+        else:
+            parts.append(f"`{name}`: every run within the position, velocity and effort limits")
+    return ("Joint limits over the whole run (longest time beyond, worst excess, over the seeds): "
+            + ". ".join(parts) + ".\n")
+
+
 def _friction_text(p: dict) -> str:
     """The plant's friction: the scale of the URDF's, and the floor from the joint limits if there is one."""
     floor = p.get("friction_floor")
@@ -437,7 +472,7 @@ def render(study: dict, claims: list, figures: dict, *, quick: bool) -> str:
     w(
         f"- **Robot**: the bundled `{robot['name']}` ({robot['dof']} DOF, moving mass {robot['moving_mass']:.2f} kg), "
         f"task point `{robot['task_frame']}`, rest posture {robot['rest']} rad.\n"
-        f"- **Task**: a figure-8 of {2 * traj['half_width']:g} m x {2 * traj['half_height']:g} m in the frontal plane around "
+        f"- **Task**: a figure-8 of {2 * traj['half_width']:g} m x {2 * traj['half_height']:g} m in the vertical plane facing the base, around "
         f"the hand's rest position at {', '.join(_SPEEDS[p] for p in setup['periods'])} per cycle. The phase rate ramps up "
         f"over the first period; the RMS error is over the {traj['cycles']} whole cycles after it.\n"
         f"- **Gains** (one set for every law, `Gains::default`): K_p = {g['kp']:g}, K_d = {g['kd']:g}, α = {g['alpha']:g}, "
@@ -458,6 +493,7 @@ def render(study: dict, claims: list, figures: dict, *, quick: bool) -> str:
         w(f"\nSimulated, condition `{name}`: median over seeds [min–max]\n\n")
         w(_condition_table(study["tables"][name], digits))
         w("\n" + _ranking_line(name, study["tables"][name]) + "\n")
+    w("\n" + _limits_text(study["tables"]))
     w(f"\nThe paper's ranking (same scoring), best first: {paper_order()}.\n\n![Table I]({'figures/' + figures['table']})\n\n")
 
     w("## Figures 2 and 3\n\n")

@@ -130,12 +130,17 @@ QUICK = StudySettings(
 
 
 #: The metrics the report keeps of every run.
-METRIC_KEYS = ("rms_error", "max_error", "null_space_drift", "torque_rms", "diverged_at", "divergence")
+LIMIT_KEYS = tuple(f"{kind}_limit_{what}" for kind in ("position", "velocity", "torque") for what in ("time", "excess"))
+METRIC_KEYS = ("rms_error", "max_error", "null_space_drift", "posture_error", "torque_rms", "diverged_at", "divergence", *LIMIT_KEYS)
 
 
 def _metrics_record(m: Any) -> dict:
-    """The :data:`METRIC_KEYS` of a run (from a :class:`~taskspace.Metrics`, a table entry or a sweep record)."""
+    """The :data:`METRIC_KEYS` of a run (from a :class:`~taskspace.Metrics`, a table entry or a sweep record);
+    the limits flat, as in the sweep records (``velocity_limit_time``, ...)."""
     d = m if isinstance(m, dict) else m.to_dict()
+    limits = d.get("limits")
+    if isinstance(limits, dict):
+        d = {**d, **{f"{kind}_limit_{what}": limits[kind][what] for kind in ("position", "velocity", "torque") for what in ("time", "excess")}}
     return {k: d.get(k) for k in METRIC_KEYS}
 
 

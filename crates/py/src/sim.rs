@@ -272,6 +272,15 @@ pub fn figure8_json(period: f64) -> PyResult<String> {
     to_json("trajectory", &TrajectoryConfig::figure8(period))
 }
 
+/// The task error (m) beyond which a run of `trajectory` (JSON) on `robot` is stopped as diverged
+/// (`taskspace_sim::DivergenceLimits`: 2.5 x the trajectory's size, at least 0.1 x the arm's reach).
+#[pyfunction]
+pub fn divergence_task_error(robot: &Bound<'_, PyRobot>, trajectory: &str) -> PyResult<f64> {
+    let trajectory: TrajectoryConfig = parse("divergence_task_error", "trajectory", trajectory)?;
+    let limits = taskspace_sim::DivergenceLimits::new(&robot.get().robot, &trajectory).map_err(|e| sim_error("divergence_task_error", &e))?;
+    Ok(limits.task_error)
+}
+
 /// The paper's speeds: seconds per figure-8 cycle (8, 4, 2).
 #[pyfunction]
 pub fn paper_periods() -> Vec<f64> {
@@ -422,6 +431,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(normalize_condition, m)?)?;
     m.add_function(wrap_pyfunction!(gains_json, m)?)?;
     m.add_function(wrap_pyfunction!(figure8_json, m)?)?;
+    m.add_function(wrap_pyfunction!(divergence_task_error, m)?)?;
     m.add_function(wrap_pyfunction!(paper_periods, m)?)?;
     m.add_function(wrap_pyfunction!(normalize_config, m)?)?;
     m.add_function(wrap_pyfunction!(run_experiment, m)?)?;

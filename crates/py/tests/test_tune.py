@@ -202,3 +202,20 @@ def test_the_tune_command_writes_a_gains_file_and_resumes(tmp_path, capsys):
     first = out.read_text()
     assert main(args) == 0
     assert out.read_text() == first
+
+
+def test_a_diverged_run_scores_at_the_divergence_limit_of_its_own_trajectory():
+    # The simulator's limit is 2.5 x the trajectory's size (at least 0.1 x the reach): 0.5 m on the default
+    # figure-8, 1 m on one twice as wide; the score of a diverged run follows it (it was 0.5 m for any size).
+    arm = ts.Robot.default_arm()
+    assert tuning.diverged_error(arm, ts.figure8(2.0)) == pytest.approx(0.5, rel=1e-12)
+    assert tuning.diverged_error(arm, ts.figure8(2.0, half_width=0.2)) == pytest.approx(1.0, rel=1e-12)
+    tiny = tuning.diverged_error(arm, ts.figure8(2.0, half_width=0.001, half_height=0.001))
+    assert 0.1 < tiny < 0.4, tiny  # the floor: 0.25 x the default arm's reach
+    runs = [
+        {"kind": "nominal", "seed": 1, "period": p, "rms_error": rms, "diverged_at": at, "high_frequency_effort": None}
+        for p, rms, at in ((2.0, None, 0.7), (4.0, 0.002, None))
+    ]
+    r = tuning._evaluate(0, {}, {}, runs, (1,), (2.0, 4.0), tuning.EFFORT_BOUND, 1.0)
+    assert r.score == pytest.approx((1.0 + 0.002) / 2) and r.diverged == 1 and not r.feasible
+    assert tuning._heldout(runs, (1,), (2.0, 4.0), 1.0)["score"] == pytest.approx((1.0 + 0.002) / 2)

@@ -6,9 +6,9 @@ gains that minimise one tracking score under constraints that are the same for e
 experimenter tunes a law on a real arm until it is as good as it gets without going unstable or chattering:
 
 - **score**: the median over the training seeds of the mean, over the figure-8's speeds (default the paper's
-  8, 4 and 2 s per cycle), of the RMS task error (m); a diverged run counts as
-  :data:`DIVERGED_ERROR` (0.5 m, where a run on the default 0.2 m figure-8 is stopped as diverged), so that the
-  optimiser sees a number;
+  8, 4 and 2 s per cycle), of the RMS task error (m); a diverged run counts as the task error at which the
+  simulator stopped it, :func:`diverged_error` (2.5 x the trajectory's size, at least 0.1 x the arm's reach:
+  0.5 m on the default 0.2 m figure-8), so that the optimiser sees a number that follows the run's own limit;
 - **no divergence**: no training run diverges (any seed, any speed);
 - **gain margin**: the same runs with every feedback gain of the law multiplied by :data:`GAIN_MARGIN` (1.5:
   ``K_p``, ``K_d``, ``K_qd``, ``K_qp``, ``K_N``, ``α``) do not diverge either;
@@ -48,10 +48,9 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
 
 from . import _native
-from .sim import LAWS, PAPER_PERIODS, _condition, _robot_arg, default_gains, experiment_config
+from .sim import LAWS, PAPER_PERIODS, Robot, _condition, _robot_arg, default_gains, experiment_config
 
 __all__ = [
-    "DIVERGED_ERROR",
     "EFFORT_BOUND",
     "GAIN_MARGIN",
     "HELDOUT_SEEDS",
@@ -60,15 +59,21 @@ __all__ = [
     "Parameter",
     "TrialResult",
     "TuneResult",
+    "diverged_error",
     "gains_from_params",
     "scaled_gains",
     "search_space",
     "tune",
 ]
 
-#: The task error a diverged run counts with in the score (m): the simulator's divergence threshold on the default
-#: 0.2 m figure-8 (2.5 x the trajectory's size, ``taskspace_sim::DIVERGENCE_ERROR_FACTOR``).
-DIVERGED_ERROR = 0.5
+
+
+def diverged_error(robot: Robot, trajectory: Mapping[str, Any]) -> float:
+    """The task error a diverged run counts with in the score (m): the simulator's divergence limit of that run,
+    2.5 x the trajectory's size, at least 0.1 x the arm's reach (``taskspace_sim::DivergenceLimits``); 0.5 m on
+    the default 0.2 m figure-8."""
+    return _native.divergence_task_error(robot, json.dumps(dict(trajectory), allow_nan=False))
+
 #: Every feedback gain is multiplied by this in the gain-margin runs.
 GAIN_MARGIN = 1.5
 #: The effort budget: the largest per-joint RMS of the commanded torque above 20 Hz, relative to the joint's
@@ -387,12 +392,12 @@ def _run_trial(
     ]
 
 
-def _evaluate(number: int, params: dict, gains: dict, runs: list, seeds, periods, effort_bound: float) -> TrialResult:
+def _evaluate(number: int, params: dict, gains: dict, runs: list, seeds, periods, effort_bound: float, diverged_as: float) -> TrialResult:
     nominal = [r for r in runs if r["kind"] == "nominal"]
     rms = {s: {p: None for p in periods} for s in seeds}
     for r in nominal:
         rms[r["seed"]][r["period"]] = None if r["diverged_at"] is not None else r["rms_error"]
-    per_seed = [statistics.fmean(DIVERGED_ERROR if rms[s][p] is None else rms[s][p] for p in periods) for s in seeds]
+    per_seed = [statistics.fmean(diverged_as if rms[s][p] is None else rms[s][p] for p in periods) for s in seeds]
     diverged = sum(r["diverged_at"] is not None for r in nominal)
     margin = sum(r["diverged_at"] is not None for r in runs if r["kind"] == "margin")
     efforts = [r["high_frequency_effort"] for r in nominal if r["diverged_at"] is None and r["high_frequency_effort"] is not None]
@@ -401,13 +406,13 @@ def _evaluate(number: int, params: dict, gains: dict, runs: list, seeds, periods
     return TrialResult(number, dict(params), gains, statistics.median(per_seed), diverged, margin, effort, feasible, rms)
 
 
-def _heldout(trial_runs: list, seeds, periods) -> dict:
+def _heldout(trial_runs: list, seeds, periods, diverged_as: float) -> dict:
     """Score, median RMS per speed, divergences and largest effort of nominal runs on the held-out seeds."""
     nominal = [r for r in trial_runs if r["kind"] == "nominal"]
     by = {(r["seed"], r["period"]): r for r in nominal}
     per_seed = []
     for s in seeds:
-        per_seed.append(statistics.fmean(DIVERGED_ERROR if by[(s, p)]["diverged_at"] is not None else by[(s, p)]["rms_error"] for p in periods))
+        per_seed.append(statistics.fmean(diverged_as if by[(s, p)]["diverged_at"] is not None else by[(s, p)]["rms_error"] for p in periods))
     rms_by_period = {}
     for p in periods:
         values = [by[(s, p)]["rms_error"] for s in seeds if by[(s, p)]["diverged_at"] is None]
@@ -475,7 +480,9 @@ def tune(
     base["q_rest"] = [float(x) for x in robot.rest]
     # Checks the condition, the trajectory and the base gains for this robot (raises before any run).
     for p in periods:
-        experiment_config(name, robot=robot, condition=cond, period=p, trajectory=trajectory, gains=base, seed=train[0])
+        checked = experiment_config(name, robot=robot, condition=cond, period=p, trajectory=trajectory, gains=base, seed=train[0])
+    # The trajectory's size, so its divergence limit, is the same at every period.
+    diverged_as = diverged_error(robot, checked["trajectory"])
     _native.Controller(name, robot.model, robot.task_frame, base)
     space = search_space(name)
     optuna = _optuna()
@@ -524,7 +531,7 @@ def tune(
             runs = _run_trial(name, gains, seeds=train, gain_margin=gain_margin, **run)
             if store is not None:
                 store.append({"number": number, "params": params, "runs": runs})
-        result = _evaluate(number, params, gains, runs, train, periods, effort_bound)
+        result = _evaluate(number, params, gains, runs, train, periods, effort_bound, diverged_as)
         results.append(result)
         v = result.violations(n_runs, effort_bound)
         for key, value in v.items():
@@ -556,8 +563,8 @@ def tune(
                 on_edge[p.name] = "upper"
     # Held-out: the default gains always, the tuned gains when there are any (no gain-margin runs).
     held_run = dict(run, gain_margin=None)
-    heldout_default = _heldout(_run_trial(name, default.gains, seeds=held, **held_run), held, periods)
-    heldout = None if best is None else _heldout(_run_trial(name, best.gains, seeds=held, **held_run), held, periods)
+    heldout_default = _heldout(_run_trial(name, default.gains, seeds=held, **held_run), held, periods, diverged_as)
+    heldout = None if best is None else _heldout(_run_trial(name, best.gains, seeds=held, **held_run), held, periods, diverged_as)
     return TuneResult(
         law=name,
         gains=None if best is None else best.gains,

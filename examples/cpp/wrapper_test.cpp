@@ -135,9 +135,10 @@ int main() {
         expect_error([&] { c.set_task(taskspace::Task::pose(frame)); }, TASKSPACE_STATUS_INVALID_ARGUMENT,
                      "build a new controller", file + ": task kind");
         c.set_task(taskspace::Task::position(frame, {0.0, 0.0, 0.1}));
+        const std::vector<double> last_good = tau;
         expect_error([&] { c.step({q, v, x_d, zero3, zero3, -1.0}, tau); }, TASKSPACE_STATUS_INVALID_ARGUMENT, "dt = -1",
                      file + ": negative dt");
-        check(std::isnan(tau[0]), file + ": tau is NaN after a failed step");
+        check(tau == last_good, file + ": tau is left as it was after a failed step");
         check(c.try_step({q, std::vector<double>(3), x_d, zero3, zero3, 0.002}, tau) == TASKSPACE_STATUS_DIMENSION_MISMATCH &&
                   std::string(taskspace_last_error()).find("qdot has 3 elements") != std::string::npos,
               file + ": try_step status and message");

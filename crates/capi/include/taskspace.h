@@ -394,9 +394,9 @@ void taskspace_controller_free(struct TaskspaceController *controller);
 
 /**
  * Computes the joint torques of one sampling instant into `tau` (`tau_len` = n). Allocates nothing, never
- * panics across the boundary, never returns a non-finite torque. On any error `tau` (if it could be written)
- * is filled with NaN, so that a caller who ignores the status cannot send a stale or partial command: hold the
- * last good command or stop.
+ * panics across the boundary, never returns a non-finite torque. `tau` is written only on success: on any
+ * error it holds what it held before (as the Rust `TaskController::step`), so a loop that keeps its last good
+ * command in `tau` still holds it; check the status, and hold that command or stop.
  *
  * Thread-safety: one thread at a time per controller.
  *

@@ -239,7 +239,7 @@ public:
         detail::check(taskspace_controller_new_with_gains(model.get(), law.c_str(), &t, &g, &c));
         handle_.reset(c);
     }
-    /// The torques of one step into tau (n); throws Error on bad input (tau is then NaN).
+    /// The torques of one step into tau (n); throws Error on bad input (tau is then left as it was).
     void step(const StepInput &input, Out tau) { detail::check(try_step(input, tau)); }
     /// As step, without exceptions: the status (the message is taskspace_last_error()).
     TaskspaceStatus try_step(const StepInput &input, Out tau) noexcept {

@@ -281,9 +281,9 @@ fn with_controller(
 }
 
 /// Computes the joint torques of one sampling instant into `tau` (`tau_len` = n). Allocates nothing, never
-/// panics across the boundary, never returns a non-finite torque. On any error `tau` (if it could be written)
-/// is filled with NaN, so that a caller who ignores the status cannot send a stale or partial command: hold the
-/// last good command or stop.
+/// panics across the boundary, never returns a non-finite torque. `tau` is written only on success: on any
+/// error it holds what it held before (as the Rust `TaskController::step`), so a loop that keeps its last good
+/// command in `tau` still holds it; check the status, and hold that command or stop.
 ///
 /// Thread-safety: one thread at a time per controller.
 ///
@@ -297,18 +297,12 @@ pub unsafe extern "C" fn taskspace_controller_step(
     tau: *mut f64,
     tau_len: usize,
 ) -> TaskspaceStatus {
-    let status = with_controller("taskspace_controller_step", controller, |c| {
+    with_controller("taskspace_controller_step", controller, |c| {
         let i = unsafe { handle("input", input) }?;
         let step = unsafe { step_input(i) }?;
         let tau = unsafe { output("tau", tau, tau_len) }?;
         c.inner.step(&step, tau).map_err(|e| Failure::from(in_step_input(e)))
-    });
-    if status != TaskspaceStatus::Ok {
-        if let Ok(tau) = unsafe { output("tau", tau, tau_len) } {
-            tau.fill(f64::NAN);
-        }
-    }
-    status
+    })
 }
 
 /// The error of a step with the argument named as the C caller knows it: the field of `TaskspaceStepInput`

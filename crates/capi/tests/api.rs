@@ -138,3 +138,43 @@ fn the_dynamics_are_the_rust_crates() {
         }
     }
 }
+
+/// A failed step leaves the caller's torque buffer as it was, as the Rust `TaskController::step` does (issue 12
+/// item 9): NaN input, a buffer of the wrong length, an invalid dt, NaN feedback. It used to fill `tau` with NaN.
+#[test]
+fn a_failed_step_leaves_the_torque_buffer_untouched() {
+    let (file, frame, rest) = models()[0].clone();
+    let (c_path, c_frame) = (CString::new(path(file)).unwrap(), CString::new(frame).unwrap());
+    let gains = CString::new(serde_json::to_string(&Gains { q_rest: rest.clone(), ..Gains::default() }).unwrap()).unwrap();
+    let (mut m, mut c) = (ptr::null_mut(), ptr::null_mut());
+    let task = TaskspaceTask { kind: TASKSPACE_TASK_POSITION, frame: c_frame.as_ptr(), offset: [0.0; 3] };
+    let name = CString::new("khatib").unwrap();
+    unsafe {
+        assert_eq!(taskspace_model_from_urdf_file(c_path.as_ptr(), &mut m), OK);
+        assert_eq!(taskspace_controller_new(m, name.as_ptr(), &task, gains.as_ptr(), &mut c), OK);
+    }
+    let (v, x_d, zero3) = (vec![0.0; 7], vec![0.40, 0.44, 0.02], vec![0.0; 3]);
+    let mut tau = vec![0.0; 7];
+    unsafe { assert_eq!(taskspace_controller_step(c, &input(&rest, &v, &x_d, &zero3, &zero3, None), tau.as_mut_ptr(), 7), OK) };
+    let last_good = tau.clone();
+    assert!(last_good.iter().all(|t| t.is_finite() && *t != 0.0), "{last_good:?}");
+    let bad_v = vec![0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0];
+    let nan_x = vec![f64::NAN; 3];
+    let mut bad_dt = input(&rest, &v, &x_d, &zero3, &zero3, None);
+    bad_dt.dt = -1.0;
+    let failures = [
+        ("NaN qdot", input(&rest, &bad_v, &x_d, &zero3, &zero3, None), 7),
+        ("short tau", input(&rest, &v, &x_d, &zero3, &zero3, None), 6),
+        ("negative dt", bad_dt, 7),
+        ("NaN feedback", input(&rest, &v, &x_d, &zero3, &zero3, Some((&nan_x, &zero3))), 7),
+    ];
+    for (what, i, len) in failures {
+        let status = unsafe { taskspace_controller_step(c, &i, tau.as_mut_ptr(), len) };
+        assert_ne!(status, OK, "{what}");
+        assert_eq!(tau, last_good, "{what}: the buffer must hold the last good command");
+    }
+    unsafe {
+        taskspace_controller_free(c);
+        taskspace_model_free(m);
+    }
+}

@@ -131,9 +131,11 @@ int main(int argc, char **argv) {
     int finite = 1;
     for (int i = 0; i < 7; i++) finite = finite && isfinite(tau[i]);
     check("finite torque", finite);
+    double last_good[7];
+    memcpy(last_good, tau, sizeof last_good);
     expect("short tau", taskspace_controller_step(ctrl, &in, tau, 6), TASKSPACE_STATUS_DIMENSION_MISMATCH,
            "tau has 6 elements, expected 7");
-    check("tau NaN-filled after an error", isnan(tau[0]) && isnan(tau[5]));
+    check("tau untouched after an error", memcmp(tau, last_good, sizeof last_good) == 0);
     in.x_d_len = 7;
     expect("x_d length", taskspace_controller_step(ctrl, &in, tau, 7), TASKSPACE_STATUS_DIMENSION_MISMATCH,
            "taskspace_controller_step: input.x_d has 7 elements, expected 3");
@@ -141,6 +143,7 @@ int main(int argc, char **argv) {
     qdot[2] = NAN;
     expect("NaN qdot", taskspace_controller_step(ctrl, &in, tau, 7), TASKSPACE_STATUS_NON_FINITE,
            "input.qdot[2] is not finite");
+    check("tau untouched after a NaN input", memcmp(tau, last_good, sizeof last_good) == 0);
     qdot[2] = 0.0;
     in.dt = 0.0;
     expect("zero dt", taskspace_controller_step(ctrl, &in, tau, 7), TASKSPACE_STATUS_INVALID_ARGUMENT, "dt");

@@ -1,6 +1,7 @@
 //! τ is continuous across every regularisation threshold: sweeps through a singularity (the damping of `J†`,
 //! the ridge on `J M_λ⁻¹ Jᵀ`) and through an inertia matrix that turns indefinite (the floor on `M`) show no
-//! jump, for the eight laws, the task stack and the metric law, on the default arm and the Panda. The test is by
+//! jump, for the eight laws, the task stack and the metric law, on the default arm and the Panda (the eight laws
+//! through a singularity on the iiwa too). The test is by
 //! refinement: for a continuous τ(p) the largest step-to-step change of a sweep shrinks in proportion to the
 //! step, while a jump keeps its size at every resolution.
 
@@ -58,23 +59,29 @@ fn assert_continuous<R>(what: &str, points: usize, mut tau_at: impl FnMut(f64) -
 #[test]
 fn torques_are_continuous_through_a_singularity() {
     // The Panda's hand pose through q = 0, straight up and exactly singular (joints 1, 3, 5, 7 aligned), and the
-    // default arm's hand position through its stretched elbow (σ_min(J) = 8 mm at q_4 = 0): the damping of J†
+    // default arm's hand position through its stretched elbow (σ_min(J) = 8 mm at q_4 = 0), and the iiwa's flange
+    // pose through its straight-up q = 0 (joints 1, 3, 5, 7 aligned, like the Panda's): the damping of J†
     // (laws 1-5) and the ridge on J M⁻¹ Jᵀ (laws 6-8) switch on and off along each sweep.
     let sarcos_q = |p: f64| vec![0.0, 0.0, 0.0, 1.2 * p, 0.0, 0.0, 0.0];
     let panda_q = |p: f64| vec![0.0, 0.0, 0.0, -0.3 * p, 0.0, 0.3 * p, 0.0];
+    let iiwa_q = |p: f64| vec![0.0, 0.0, 0.0, -1.2 * p, 0.0, 1.2 * p, 0.0];
     type Posture<'a> = &'a dyn Fn(f64) -> Vec<f64>;
-    let cases: [(&str, Model, Task, Gains, Posture); 2] = [
-        ("sarcos", sarcos(), Task::default(), Gains::default(), &sarcos_q),
-        ("panda", panda(), Task::pose("panda_hand_tcp"), panda_gains(), &panda_q),
+    // Steps of the coarse sweep: the iiwa's ridge (laws 6-8) engages steeply but continuously, so 160 steps do
+    // not resolve it (Khatib: largest step 3.45e-2 of |τ| at 160, 9.1e-3 at 1280: 3.8x); 640 do (1.44e-2, then
+    // 2.50e-3 at 5120 and 3.14e-4 at 40960: 8x, smooth).
+    let cases: [(&str, Model, Task, Gains, Posture, usize); 3] = [
+        ("sarcos", sarcos(), Task::default(), Gains::default(), &sarcos_q, 160),
+        ("panda", panda(), Task::pose("panda_hand_tcp"), panda_gains(), &panda_q, 160),
+        ("iiwa", iiwa(), Task::pose("lbr_iiwa_link_7"), iiwa_gains(), &iiwa_q, 640),
     ];
-    for (name, model, task, gains, q_of) in cases {
+    for (name, model, task, gains, q_of, points) in cases {
         let x0 = kinematics(&model, &task, &q_of(0.0), &[0.0; 7]).x;
         let mut x_d = x0.clone();
         x_d[0] += 0.02;
         x_d[1] -= 0.01;
         x_d[2] -= 0.03;
         for law in Law::all() {
-            let reports = assert_continuous(&format!("{law} {name}"), 160, |p| torque(law, &model, &task, &gains, &q_of(p), &x_d));
+            let reports = assert_continuous(&format!("{law} {name}"), points, |p| torque(law, &model, &task, &gains, &q_of(p), &x_d));
             let regularised = |r: &StepReport| if law.paper_number() >= 6 { r.task_inertia_ridge > 0.0 } else { r.dls_damping > 0.0 };
             assert!(reports.iter().any(regularised), "{law} {name}: the sweep never crossed the threshold");
             assert!(!reports.iter().all(regularised), "{law} {name}: the sweep never left the regularised region");

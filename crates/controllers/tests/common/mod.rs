@@ -22,6 +22,16 @@ pub fn panda() -> Model {
     Model::from_urdf_file(model_path("panda_arm7.urdf")).unwrap()
 }
 
+pub fn iiwa() -> Model {
+    Model::from_urdf_file(model_path("iiwa.urdf")).unwrap()
+}
+
+/// The iiwa's bundled rest posture (`taskspace_sim::robot`): shoulder forward 30°, elbow bent 90°.
+pub fn iiwa_gains() -> Gains {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_3, FRAC_PI_6};
+    Gains { q_rest: vec![0.0, FRAC_PI_6, 0.0, -FRAC_PI_2, 0.0, FRAC_PI_3, 0.0], ..Gains::default() }
+}
+
 /// A valid rest posture for the Panda (the default q_rest is the Sarcos arm's).
 pub fn panda_gains() -> Gains {
     Gains { q_rest: vec![0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8], ..Gains::default() }

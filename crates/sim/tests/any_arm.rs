@@ -164,19 +164,23 @@ fn default_gains_follow_the_robot() {
     gains.validate(6).unwrap();
 }
 
-/// Table I under `ideal` on the Panda and the iiwa with their defaults, at the fast speed for one cycle: no law
-/// diverges, no joint leaves its limits, and every law tracks within a millimetre except law 5, whose
-/// interference term (42) leaves a few (about 4 mm on both; see `experiments.rs`).
+/// Table I under `ideal` on the Panda and the iiwa with their defaults, at the fast speed for one cycle in the
+/// plane facing the base: no law diverges, no joint leaves its limits, and every law tracks within 0.1 mm except
+/// law 5, whose interference term (42) leaves a few (see `experiments.rs`). The bounds are 1.25 x the RMS errors
+/// (m) measured on 2026-12-15, in the order of `Law::all()`.
 #[test]
 fn panda_and_iiwa_track_with_their_defaults_under_ideal() {
-    for name in ["panda", "iiwa"] {
+    let measured = [
+        ("panda", [2.86e-5, 1.58e-5, 8.07e-5, 7.31e-5, 2.13e-3, 7.19e-5, 7.75e-5, 8.13e-5]),
+        ("iiwa", [3.26e-5, 1.69e-5, 6.51e-5, 5.43e-5, 3.77e-3, 5.44e-5, 5.87e-5, 4.76e-5]),
+    ];
+    for (name, expected) in measured {
         let robot = Robot::bundled(name).unwrap();
-        for law in Law::all() {
+        for (law, expected) in Law::all().into_iter().zip(expected) {
             let config = ExperimentConfig::new(&robot, law, fast_once(), Condition::ideal()).unwrap();
             let m = run_experiment(&robot, &config, None).unwrap().metrics;
             let rms = m.rms_error.unwrap_or_else(|| panic!("{name} {law} diverged: {:?}", m.divergence));
-            let bound = if law == Law::Acc2 { 6e-3 } else { 1e-3 };
-            assert!(rms < bound, "{name} {law}: RMS {:.3} mm", rms * 1e3);
+            assert!(rms <= 1.25 * expected, "{name} {law}: RMS {:.4e} m, measured {expected:.2e}", rms);
             assert_eq!(m.limits.position.time, 0.0, "{name} {law}: {:?}", m.limits);
         }
     }

@@ -18,12 +18,23 @@ fn ideal_fast_rms(robot: &Robot, law: Law, gains: Gains) -> f64 {
     m.rms_error.unwrap()
 }
 
+/// Under `ideal` every law but acc2 tracks the fast figure-8 far within a millimetre: the bounds are 1.25 x the
+/// errors measured on 2026-12-15 (RMS, m), not the paper's 1 mm.
 #[test]
-fn every_law_but_acc2_tracks_the_fast_figure8_within_a_millimetre_under_ideal() {
+fn every_law_but_acc2_tracks_the_fast_figure8_within_its_measured_error_under_ideal() {
     let robot = Robot::default_arm();
-    for law in Law::all().into_iter().filter(|&l| l != Law::Acc2) {
+    let measured = [
+        (Law::VelInt, 3.23e-5),
+        (Law::Vel, 1.70e-5),
+        (Law::Hsu, 6.20e-5),
+        (Law::Acc1, 6.17e-5),
+        (Law::Khatib, 7.67e-5),
+        (Law::Dyn1, 6.27e-5),
+        (Law::Dyn2, 6.57e-5),
+    ];
+    for (law, expected) in measured {
         let rms = ideal_fast_rms(&robot, law, Gains::default());
-        assert!(rms <= 1e-3, "{law}: RMS {:.3} mm above 1 mm under ideal conditions", rms * 1e3);
+        assert!(rms <= 1.25 * expected, "{law}: RMS {:.4e} m under ideal conditions, measured {expected:.2e}", rms);
     }
 }
 

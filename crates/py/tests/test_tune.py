@@ -132,6 +132,21 @@ def test_when_no_trial_meets_the_constraints_it_says_so_and_returns_no_gains():
     assert r.to_dict()["gains"] is None
 
 
+def test_the_summary_says_when_the_default_gains_break_a_constraint(acc1):
+    # Law 4 from K_p = 10^4: its default trial chatters far over the effort budget and diverges at 1.5 x the
+    # gains (and on the held-out seed); a feasible trial is tuned all the same.
+    base = dict(ts.default_gains(), kp=1e4)
+    r = tuned("acc1", trials=4, base_gains=base)
+    d = r.default
+    assert r.feasible and not d.feasible and d.margin_diverged == 1 and d.effort > tuning.EFFORT_BOUND
+    summary = r.summary()
+    broken = f"infeasible: 1 of 1 runs diverged at x1.5 gains, effort {d.effort:.4f} over the bound {tuning.EFFORT_BOUND}"
+    assert f"(default {1e3 * d.score:.3f} mm, {broken})" in summary, summary
+    assert r.heldout_default["diverged"] == 1 and "mm, 1 of 1 runs diverged)" in summary, summary
+    # a feasible default is not called infeasible
+    assert acc1.default.feasible and "infeasible" not in acc1.summary() and "runs diverged" not in acc1.summary()
+
+
 def test_a_gains_file_runs_its_laws_and_refuses_another_robot_or_unknown_fields(acc1, tmp_path):
     path = tmp_path / "gains.json"
     robot = ts.Robot.default_arm()

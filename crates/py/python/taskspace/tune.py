@@ -271,11 +271,32 @@ class TuneResult:
         b = self.best
         binds = ", ".join(f"{k} ({v} better trials broke it)" for k, v in self.binding.items()) or "none"
         edge = ", ".join(f"{k} at its {v} bound" for k, v in self.on_edge.items()) or "none"
+        default = mm(self.default.score)
+        if not self.default.feasible:
+            # a lower default score from gains that break a constraint is no benchmark for the tuned ones
+            default += f", infeasible: {self._broken(self.default)}"
+        held_default = mm(self.heldout_default["score"])
+        if self.heldout_default["diverged"]:
+            runs = len(self.heldout_default["seeds"]) * len(self.setup["periods"])
+            held_default += f", {self.heldout_default['diverged']} of {runs} runs diverged"
         return (
-            f"{self.law}: trial {b.number} {_fmt(b.params)}: training score {mm(b.score)} (default {mm(self.default.score)}); "
-            f"held-out score {mm(self.heldout['score'])} (default {mm(self.heldout_default['score'])}); "
+            f"{self.law}: trial {b.number} {_fmt(b.params)}: training score {mm(b.score)} (default {default}); "
+            f"held-out score {mm(self.heldout['score'])} (default {held_default}); "
             f"effort {b.effort:.4f} of bound {self.setup['effort_bound']}; binding: {binds}; on the range's edge: {edge}"
         )
+
+    def _broken(self, trial: TrialResult) -> str:
+        """The constraints ``trial`` breaks, with their values."""
+        runs = len(self.setup["train_seeds"]) * len(self.setup["periods"])
+        bound = self.setup["effort_bound"]
+        broken = []
+        if trial.diverged:
+            broken.append(f"{trial.diverged} of {runs} runs diverged")
+        if trial.margin_diverged:
+            broken.append(f"{trial.margin_diverged} of {runs} runs diverged at x{self.setup['gain_margin']} gains")
+        if trial.effort is not None and trial.effort > bound:
+            broken.append(f"effort {trial.effort:.4f} over the bound {bound}")
+        return ", ".join(broken)
 
     def to_dict(self) -> dict:
         """The law's entry of a gains file (see :mod:`taskspace.gains_file`)."""

@@ -7,11 +7,13 @@
 //! cargo run --release --example figure8 -- all --robot panda
 //! cargo run --release --example figure8 -- all --urdf models/iiwa.urdf --frame lbr_iiwa_link_7 --offset 0,0,0.1 --rest 0,0.5236,0,-1.5708,0,1.0472,0
 //! cargo run --release --example figure8 -- acc2 --speed fast --mcap acc2.mcap
+//! cargo run --release --example figure8 -- all --condition hydraulic --gains gains.json
 //! cargo run --release --example figure8 -- all --engine rapier
 //! cargo run --release --example figure8 -- --help
 //! ```
 
-use std::path::PathBuf;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Parser;
@@ -21,8 +23,8 @@ mod robot_args;
 use indicatif::{ProgressBar, ProgressStyle};
 use taskspace::controllers::{Gains, Law};
 use taskspace::sim::{
-    run_experiment, run_table, Condition, ControllerModel, Engine, ExperimentConfig, Robot, Table, TableEntry, TrajectoryConfig,
-    VisionConfig, PAPER_PERIODS,
+    gains_file::GainsFile, run_experiment, run_table, Condition, ControllerModel, Engine, ExperimentConfig, Robot, Table, TableEntry,
+    TrajectoryConfig, VisionConfig, PAPER_PERIODS,
 };
 
 const LAWS_HELP: &str = "The law: a short name or the paper's number, or `all` for the whole table.
@@ -58,14 +60,18 @@ struct Args {
     #[arg(long)]
     mcap: Option<PathBuf>,
     /// Task stiffness K_p; K_d follows as 2 sqrt(K_p) unless given.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "gains")]
     kp: Option<f64>,
     /// Task damping K_d.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "gains")]
     kd: Option<f64>,
     /// Posture gradient step alpha.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "gains")]
     alpha: Option<f64>,
+    /// Tuned gains from a gains file (`python -m taskspace tune`): one holding every law run, or one per law
+    /// (repeat the option). Each file must be tuned for this robot, and each must hold a law that runs.
+    #[arg(long, value_name = "FILE")]
+    gains: Vec<PathBuf>,
     /// Control rate in Hz (a divisor of the plant rate).
     #[arg(long)]
     control_rate: Option<f64>,
@@ -182,6 +188,52 @@ fn gains(args: &Args, robot: &Robot) -> Result<Gains, Box<dyn std::error::Error>
     Ok(g)
 }
 
+/// The gains of each law in `laws` from the gains files `paths`, each checked against `robot`
+/// ([`GainsFile::gains_for`]): every law must be in exactly one file, and every file must hold a law that runs.
+/// Errors name the file and the field.
+fn tuned_gains(paths: &[PathBuf], robot: &Robot, laws: &[Law]) -> Result<BTreeMap<Law, Gains>, Box<dyn std::error::Error>> {
+    let description = robot.description();
+    let named = |path: &Path, e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let mut files = Vec::new();
+    for path in paths {
+        let text = std::fs::read_to_string(path).map_err(|e| named(path, &e))?;
+        files.push((path, GainsFile::from_json(&text, &path.display().to_string())?));
+    }
+    let mut out = BTreeMap::new();
+    for &law in laws {
+        let holding: Vec<_> = files.iter().filter(|(_, f)| f.laws.contains_key(&law)).collect();
+        let (path, file) = match holding.as_slice() {
+            [one] => *one,
+            [] => {
+                let held: Vec<_> = files.iter().map(|(p, f)| format!("{} holds {}", p.display(), short_names(f))).collect();
+                return Err(format!("no gains file holds laws.{law}: {}", held.join("; ")).into());
+            }
+            _ => {
+                let which: Vec<_> = holding.iter().map(|(p, _)| p.to_path_buf()).collect();
+                return Err(format!("laws.{law} is in more than one gains file: {}", list(&which)).into());
+            }
+        };
+        let gains = file.gains_for(law, &description).map_err(|e| named(path, &e))?;
+        gains.validate(robot.model.nv()).map_err(|e| named(path, &format!("laws.{law}.gains: {e}")))?;
+        eprintln!("{law}: gains from {} (tuned under `{}`, training seeds {:?})", path.display(), file.condition.name, file.train_seeds);
+        out.insert(law, gains);
+    }
+    for (path, file) in &files {
+        if !file.laws.keys().any(|law| laws.contains(law)) {
+            return Err(named(path, &format!("laws: holds {} only, no law that runs", short_names(file))).into());
+        }
+    }
+    Ok(out)
+}
+
+fn short_names(file: &GainsFile) -> String {
+    file.laws.keys().map(|l| l.short_name()).collect::<Vec<_>>().join(", ")
+}
+
+fn list(paths: &[PathBuf]) -> String {
+    paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+}
+
 fn progress(len: usize) -> ProgressBar {
     let bar = ProgressBar::new(len as u64);
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}").unwrap_or_else(|_| ProgressStyle::default_bar()));
@@ -194,6 +246,7 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
     let robot = args.robot.robot()?;
     let gains = gains(&args, &robot)?;
     let laws: Vec<Law> = if args.law == "all" { Law::all().to_vec() } else { vec![args.law.parse::<Law>()?] };
+    let tuned = if args.gains.is_empty() { BTreeMap::new() } else { tuned_gains(&args.gains, &robot, &laws)? };
     if args.mcap.is_some() && (laws.len() != 1 || periods.len() != 1) {
         return Err("--mcap logs one run: give one law and one --speed".into());
     }
@@ -203,18 +256,29 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
             law: laws[0],
             trajectory: TrajectoryConfig::figure8(periods[0]),
             condition: condition.clone(),
-            gains: gains.clone(),
+            gains: tuned.get(&laws[0]).unwrap_or(&gains).clone(),
             seed: args.seed,
         };
         let result = run_experiment(&robot, &config, Some(path.clone()))?;
         let entries = vec![TableEntry { law: laws[0], period: periods[0], metrics: result.metrics }];
-        let table = Table { robot: config.robot, condition, gains, gains_by_law: Default::default(), seed: args.seed, entries };
+        let table = Table { robot: config.robot, condition, gains, gains_by_law: tuned, seed: args.seed, entries };
         println!("{}", table.to_markdown());
         println!("log written to {}", path.display());
         return Ok(());
     }
     let bar = progress(laws.len() * periods.len());
-    let table = run_table(&robot, &condition, &gains, args.seed, &laws, &periods, &|| bar.inc(1))?;
+    let table = if tuned.is_empty() {
+        run_table(&robot, &condition, &gains, args.seed, &laws, &periods, &|| bar.inc(1))?
+    } else {
+        // Each law with its own tuned gains, recorded in the table's `gains_by_law`.
+        let mut table = Table { robot: robot.description(), condition: condition.clone(), gains, gains_by_law: BTreeMap::new(), seed: args.seed, entries: Vec::new() };
+        for (&law, law_gains) in &tuned {
+            let part = run_table(&robot, &condition, law_gains, args.seed, &[law], &periods, &|| bar.inc(1))?;
+            table.entries.extend(part.entries);
+        }
+        table.gains_by_law = tuned;
+        table
+    };
     bar.finish_and_clear();
     println!("{}", table.to_markdown());
     if args.law == "all" {

@@ -2,12 +2,13 @@
 the tests are cheap; the real budget is a benchmark (see the crates/py README)."""
 
 import json
+import subprocess
 
 import numpy as np
 import pytest
 
 import taskspace as ts
-from conftest import MODELS
+from conftest import MODELS, ROOT
 from taskspace import gains_file, sweeps
 from taskspace import tune as tuning
 from taskspace.__main__ import main
@@ -183,6 +184,39 @@ def test_a_gains_file_runs_its_laws_and_refuses_another_robot_or_unknown_fields(
         bad_path.write_text(json.dumps(bad))
         with pytest.raises(ts.TaskspaceError, match=where.replace(".", "\\.")):
             ts.simulate("acc1", gains=str(bad_path))
+
+
+def test_figure8_runs_with_a_gains_file_and_refuses_a_wrong_one(acc1, examples, tmp_path):
+    path = tmp_path / "acc1.json"
+    content = gains_file.write_gains_file(path, [acc1], ts.Robot.default_arm())
+    figure8 = lambda *args: subprocess.run(  # noqa: E731
+        [examples["figure8"], *args], cwd=ROOT, capture_output=True, text=True, timeout=900
+    )
+    run = ["--speed", "fast", "--condition", "hydraulic", "--seed", "7"]
+    done = figure8("acc1", *run, "--gains", str(path))
+    assert done.returncode == 0, done.stderr
+    # the Rust example runs the file's gains: Python's run with the same file, not the default gains
+    tuned = ts.simulate("acc1", gains=str(path), condition="hydraulic", period=2.0, seed=7).metrics.rms_error
+    default = ts.simulate("acc1", condition="hydraulic", period=2.0, seed=7).metrics.rms_error
+    assert f"| {1e3 * tuned:.3f} |" in done.stdout and f"{1e3 * default:.3f}" not in done.stdout, done.stdout
+    assert f"acc1: gains from {path} (tuned under `hydraulic`" in done.stderr
+    # a file for another robot, for a law that does not run, with an unknown field: errors naming file and field
+    other = figure8("acc1", *run, "--robot", "panda", "--gains", str(path))
+    assert other.returncode == 1 and other.stderr.startswith(f"error: {path}: "), other.stderr
+    assert "the gains file was tuned for another robot (robot.urdf_sha256 differs)" in other.stderr
+    missing = figure8("khatib", *run, "--gains", str(path))
+    assert missing.returncode == 1 and f"no gains file holds laws.khatib: {path} holds acc1" in missing.stderr, missing.stderr
+    vel = tmp_path / "vel.json"
+    vel.write_text(json.dumps(dict(content, laws={"vel": content["laws"]["acc1"]})))
+    unused = figure8("acc1", *run, "--gains", str(path), "--gains", str(vel))
+    assert unused.returncode == 1 and f"error: {vel}: laws: holds vel only, no law that runs" in unused.stderr, unused.stderr
+    both = figure8("acc1", *run, "--gains", str(path), "--gains", str(path))
+    assert both.returncode == 1 and "laws.acc1 is in more than one gains file" in both.stderr
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(dict(content, trails=60)))
+    unknown = figure8("acc1", *run, "--gains", str(bad))
+    assert unknown.returncode == 1 and f"gains file {bad}: unknown field `trails`" in unknown.stderr, unknown.stderr
+    assert figure8("acc1", *run, "--gains", str(path), "--kp", "100").returncode == 2  # one or the other
 
 
 def test_closed_loop_gains_by_meaning_from_python():

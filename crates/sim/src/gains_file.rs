@@ -162,10 +162,16 @@ impl GainsFile {
     /// (SHA-256), task frame, task offset and rest posture.
     pub fn gains_for(&self, law: Law, robot: &RobotDescription) -> Result<Gains, SimError> {
         let r = &self.robot;
-        if r.urdf_sha256 != robot.urdf_sha256 || r.task_frame != robot.task_frame || r.task_offset != robot.task_offset || r.rest != robot.rest {
+        let differs = [
+            ("urdf_sha256", r.urdf_sha256 != robot.urdf_sha256),
+            ("task_frame", r.task_frame != robot.task_frame),
+            ("task_offset", r.task_offset != robot.task_offset),
+            ("rest", r.rest != robot.rest),
+        ];
+        if let Some((field, _)) = differs.iter().find(|(_, d)| *d) {
             return Err(SimError::InvalidConfig(format!(
-                "the gains file was tuned for another robot: '{}' ({}, URDF SHA-256 {}, frame {}, offset {:?}, rest {:?}); this one is \
-                 '{}' with URDF SHA-256 {}, frame {}, offset {:?}, rest {:?}",
+                "the gains file was tuned for another robot (robot.{field} differs): '{}' ({}, URDF SHA-256 {}, frame {}, offset {:?}, \
+                 rest {:?}); this one is '{}' with URDF SHA-256 {}, frame {}, offset {:?}, rest {:?}",
                 r.name, r.urdf, r.urdf_sha256, r.task_frame, r.task_offset, r.rest, robot.name, robot.urdf_sha256, robot.task_frame,
                 robot.task_offset, robot.rest
             )));
@@ -235,9 +241,9 @@ mod tests {
         };
         assert_eq!(f.gains_for(Law::Acc2, &robot("ab", [0.0, 0.0, 0.1])).unwrap(), Gains::default());
         let other = f.gains_for(Law::Acc2, &robot("cd", [0.0, 0.0, 0.1])).unwrap_err().to_string();
-        assert!(other.contains("tuned for another robot") && other.contains("cd"), "{other}");
+        assert!(other.contains("tuned for another robot (robot.urdf_sha256 differs)") && other.contains("cd"), "{other}");
         let moved = f.gains_for(Law::Acc2, &robot("ab", [0.0; 3])).unwrap_err().to_string();
-        assert!(moved.contains("tuned for another robot") && moved.contains("offset [0.0, 0.0, 0.0]"), "{moved}");
+        assert!(moved.contains("(robot.task_offset differs)") && moved.contains("offset [0.0, 0.0, 0.0]"), "{moved}");
         let missing = f.gains_for(Law::Khatib, &robot("ab", [0.0, 0.0, 0.1])).unwrap_err().to_string();
         assert!(missing.contains("no gains for khatib; it has acc2"), "{missing}");
         let unknown = text.replacen("\"trials\"", "\"trails\"", 1);

@@ -23,8 +23,8 @@ mod robot_args;
 use indicatif::{ProgressBar, ProgressStyle};
 use taskspace::controllers::{Gains, Law};
 use taskspace::sim::{
-    gains_file::GainsFile, run_experiment, run_table, Condition, ControllerModel, Engine, ExperimentConfig, Robot, Table, TableEntry,
-    TrajectoryConfig, VisionConfig, PAPER_PERIODS,
+    gains_file::GainsFile, robot::BUNDLED_PREFIX, run_experiment, run_table, Condition, ControllerModel, Engine, ExperimentConfig,
+    Robot, Table, TableEntry, TrajectoryConfig, VisionConfig, PAPER_PERIODS,
 };
 
 const LAWS_HELP: &str = "The law: a short name or the paper's number, or `all` for the whole table.
@@ -68,8 +68,9 @@ struct Args {
     /// Posture gradient step alpha.
     #[arg(long, conflicts_with = "gains")]
     alpha: Option<f64>,
-    /// Tuned gains from a gains file (`python -m taskspace tune`): one holding every law run, or one per law
-    /// (repeat the option). Each file must be tuned for this robot, and each must hold a law that runs.
+    /// Tuned gains from a gains file (`python -m taskspace tune`) or a bundled one (`bundled:sarcos-hydraulic`):
+    /// one holding every law run, or one per law (repeat the option). Each file must be tuned for this robot,
+    /// and each must hold a law that runs.
     #[arg(long, value_name = "FILE")]
     gains: Vec<PathBuf>,
     /// Control rate in Hz (a divisor of the plant rate).
@@ -196,8 +197,13 @@ fn tuned_gains(paths: &[PathBuf], robot: &Robot, laws: &[Law]) -> Result<BTreeMa
     let named = |path: &Path, e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
     let mut files = Vec::new();
     for path in paths {
-        let text = std::fs::read_to_string(path).map_err(|e| named(path, &e))?;
-        files.push((path, GainsFile::from_json(&text, &path.display().to_string())?));
+        let shown = path.display().to_string();
+        let file = if shown.starts_with(BUNDLED_PREFIX) {
+            GainsFile::bundled(&shown)?
+        } else {
+            GainsFile::from_json(&std::fs::read_to_string(path).map_err(|e| named(path, &e))?, &shown)?
+        };
+        files.push((path, file));
     }
     let mut out = BTreeMap::new();
     for &law in laws {
@@ -271,13 +277,11 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         run_table(&robot, &condition, &gains, args.seed, &laws, &periods, &|| bar.inc(1))?
     } else {
         // Each law with its own tuned gains, recorded in the table's `gains_by_law`.
-        let mut table = Table { robot: robot.description(), condition: condition.clone(), gains, gains_by_law: BTreeMap::new(), seed: args.seed, entries: Vec::new() };
+        let mut entries = Vec::new();
         for (&law, law_gains) in &tuned {
-            let part = run_table(&robot, &condition, law_gains, args.seed, &[law], &periods, &|| bar.inc(1))?;
-            table.entries.extend(part.entries);
+            entries.extend(run_table(&robot, &condition, law_gains, args.seed, &[law], &periods, &|| bar.inc(1))?.entries);
         }
-        table.gains_by_law = tuned;
-        table
+        Table { robot: robot.description(), condition: condition.clone(), gains, gains_by_law: tuned, seed: args.seed, entries }
     };
     bar.finish_and_clear();
     println!("{}", table.to_markdown());

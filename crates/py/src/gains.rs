@@ -36,6 +36,19 @@ pub fn check_gains_file(text: &str, source: &str) -> PyResult<()> {
     taskspace_sim::gains_file::GainsFile::from_json(text, source).map(|_| ()).map_err(|e| crate::sim::sim_error("gains file", &e))
 }
 
+/// The text of the bundled gains file `name` (`sarcos-hydraulic`, with or without `bundled:`), compiled in like
+/// the bundled URDFs (`taskspace_sim::gains_file::GainsFile::bundled`).
+#[pyfunction]
+pub fn bundled_gains(name: &str) -> PyResult<&'static str> {
+    taskspace_sim::gains_file::GainsFile::bundled_text(name).map_err(|e| crate::sim::sim_error("bundled gains", &e))
+}
+
+/// The names of the bundled gains files, `ROBOT-CONDITION`.
+#[pyfunction]
+pub fn bundled_gains_names() -> Vec<&'static str> {
+    taskspace_sim::gains_file::BUNDLED_GAINS.to_vec()
+}
+
 /// The default closed-loop specification as JSON.
 #[pyfunction]
 pub fn closed_loop_spec_json() -> PyResult<String> {
@@ -47,5 +60,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(closed_loop_gains, m)?)?;
     m.add_function(wrap_pyfunction!(closed_loop_spec_json, m)?)?;
     m.add_function(wrap_pyfunction!(check_gains_file, m)?)?;
+    m.add_function(wrap_pyfunction!(bundled_gains, m)?)?;
+    m.add_function(wrap_pyfunction!(bundled_gains_names, m)?)?;
     Ok(())
 }

@@ -33,6 +33,7 @@ from conftest import ROOT
 #: Commands too long for the test suite (minutes, or a table under `contact` with rapier): their help is checked.
 HELP_ONLY = (
     ("python", "-m", "taskspace", "report"),
+    ("python", "-m", "taskspace", "tune"),
     ("cargo", "run", "--example", "obstacle"),
     ("cargo", "run", "--example", "identify"),
 )

@@ -219,6 +219,34 @@ def test_figure8_runs_with_a_gains_file_and_refuses_a_wrong_one(acc1, examples, 
     assert figure8("acc1", *run, "--gains", str(path), "--kp", "100").returncode == 2  # one or the other
 
 
+def test_the_bundled_gains_reproduce_their_heldout_results_in_python_and_rust(examples, tmp_path):
+    name = "bundled:sarcos-hydraulic"
+    assert gains_file.BUNDLED_GAINS == ("sarcos-hydraulic",)
+    content = gains_file.read_gains_file(name, ts.Robot.default_arm())
+    # tuned under the preset as it is today (every field written out as Rust reads it)
+    assert json.loads(ts._native.normalize_condition(json.dumps(content["condition"]))) == ts.condition("hydraulic")
+    assert content["heldout_seeds"] == [101, 102, 103]
+    assert set(content["train_seeds"]).isdisjoint(content["heldout_seeds"]) and content["trials"] == 60
+    law = "khatib"
+    entry = content["laws"][law]
+    # the held-out median at 2 s per cycle, recomputed from the bundled gains by simulate ...
+    runs = {s: ts.simulate(law, gains=name, condition="hydraulic", period=2.0, seed=s).metrics for s in content["heldout_seeds"]}
+    assert np.median([m.rms_error for m in runs.values()]) == pytest.approx(entry["heldout"]["rms_by_period"]["2.0"], rel=1e-12)
+    # ... by table, and by the Rust example from the same name
+    t = ts.table("hydraulic", laws=[law], periods=[2.0], gains=name, seed=101)
+    assert t.get(law, 2.0).rms_error == runs[101].rms_error
+    log = tmp_path / "khatib.mcap"
+    done = subprocess.run(
+        [examples["figure8"], law, "--speed", "fast", "--condition", "hydraulic", "--seed", "101", "--gains", name, "--mcap", str(log)],
+        cwd=ROOT, capture_output=True, text=True, timeout=900,
+    )
+    assert done.returncode == 0, done.stderr
+    assert ts.read_mcap(log).config["gains"] == t._data["gains_by_law"][law]
+    assert f"| {1e3 * runs[101].rms_error:.3f} |" in done.stdout
+    with pytest.raises(ts.TaskspaceError, match="unknown bundled gains file 'sarcos-ideal'"):
+        ts.simulate(law, gains="bundled:sarcos-ideal")
+
+
 def test_closed_loop_gains_by_meaning_from_python():
     robot = ts.Robot.default_arm()
     conv = ts.closed_loop_gains("khatib", task_bandwidth=12.0, null_bandwidth=4.0, null_damping=0.8)

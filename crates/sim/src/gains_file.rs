@@ -4,6 +4,13 @@
 //! Every struct rejects unknown fields, so a misspelt or foreign file is an error naming the field, and
 //! [`GainsFile::gains_for`] refuses a file tuned for another robot (another URDF hash, task frame, task offset or
 //! rest posture) or a law without tuned gains (its tuning found no trial that met the constraints).
+//!
+//! # Bundled gains files
+//! [`GainsFile::bundled`] knows the tuned gains of `models/gains/` by name (`ROBOT-CONDITION`, [`BUNDLED_GAINS`]);
+//! they are compiled in like the bundled robots' URDFs, so they need no file, and a path `bundled:NAME`
+//! ([`crate::robot::BUNDLED_PREFIX`]) names one wherever a gains file is read (`figure8 --gains
+//! bundled:sarcos-hydraulic`, Python's `gains="bundled:sarcos-hydraulic"`). `models/gains/README.md` gives the
+//! command that produced each.
 
 use std::collections::BTreeMap;
 
@@ -12,10 +19,16 @@ use taskspace_controllers::{Gains, Law};
 
 use crate::condition::Condition;
 use crate::error::SimError;
-use crate::robot::RobotDescription;
+use crate::robot::{RobotDescription, BUNDLED_PREFIX};
 
 /// The format tag of a gains file.
 pub const FORMAT: &str = "taskspace-gains/1";
+
+/// The names of the bundled gains files, `ROBOT-CONDITION` (see the [module documentation](self)).
+pub const BUNDLED_GAINS: [&str; 1] = ["sarcos-hydraulic"];
+
+/// The text of the bundled gains file `name`, in the order of [`BUNDLED_GAINS`].
+const BUNDLED_TEXT: [&str; 1] = [include_str!("../../../models/gains/sarcos-hydraulic.json")];
 
 /// A gains file (see the [module documentation](self)).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -158,6 +171,19 @@ impl GainsFile {
         Ok(file)
     }
 
+    /// The bundled gains file `name` ([`BUNDLED_GAINS`]; with or without the `bundled:` prefix).
+    pub fn bundled(name: &str) -> Result<Self, SimError> {
+        Self::from_json(Self::bundled_text(name)?, &format!("{BUNDLED_PREFIX}{}", name.strip_prefix(BUNDLED_PREFIX).unwrap_or(name)))
+    }
+
+    /// The text of the bundled gains file `name` (see [`GainsFile::bundled`]).
+    pub fn bundled_text(name: &str) -> Result<&'static str, SimError> {
+        let bare = name.strip_prefix(BUNDLED_PREFIX).unwrap_or(name);
+        BUNDLED_GAINS.iter().position(|n| *n == bare).map(|i| BUNDLED_TEXT[i]).ok_or_else(|| {
+            SimError::InvalidConfig(format!("unknown bundled gains file '{bare}' (known: {})", BUNDLED_GAINS.join(", ")))
+        })
+    }
+
     /// The tuned gains of `law`, after checking that the file was tuned for `robot`: the same URDF text
     /// (SHA-256), task frame, task offset and rest posture.
     pub fn gains_for(&self, law: Law, robot: &RobotDescription) -> Result<Gains, SimError> {
@@ -224,6 +250,29 @@ mod tests {
             gain_margin: 1.5,
             laws: [(Law::Acc2, entry)].into_iter().collect(),
         }
+    }
+
+    #[test]
+    fn every_bundled_gains_file_fits_its_robot_and_its_condition_preset() {
+        for name in BUNDLED_GAINS {
+            let file = GainsFile::bundled(name).unwrap();
+            let (robot, condition) = name.split_once('-').unwrap();
+            let robot = crate::Robot::bundled(robot).unwrap().description();
+            // tuned under the preset as it is today: a preset that changed makes the file stale
+            assert_eq!(file.condition, Condition::preset(condition).unwrap(), "{name}");
+            assert_eq!(file.laws.keys().copied().collect::<Vec<_>>(), Law::all().to_vec(), "{name}");
+            for (&law, entry) in &file.laws {
+                // a law without tuned gains keeps its least violating trial
+                match &entry.gains {
+                    Some(g) => assert_eq!(&file.gains_for(law, &robot).unwrap(), g, "{name} {law}"),
+                    None => assert!(entry.least_violating.is_some(), "{name} {law}"),
+                }
+            }
+            assert!(file.heldout_seeds.iter().all(|s| !file.train_seeds.contains(s)), "{name}");
+        }
+        assert!(GainsFile::bundled("bundled:sarcos-hydraulic").is_ok());
+        let unknown = GainsFile::bundled("sarcos-ideal").unwrap_err().to_string();
+        assert!(unknown.contains("unknown bundled gains file 'sarcos-ideal' (known: sarcos-hydraulic"), "{unknown}");
     }
 
     #[test]

@@ -19,6 +19,12 @@ One file holds one law or several (all eight from ``tune --law all``), tuned on 
 A law whose tuning found no trial meeting the constraints has ``"gains": null`` (and its least violating trial):
 it cannot be used. Reading checks every field (an unknown one is an error naming its path) and, given a robot,
 that the file was tuned for it: the SHA-256 of its URDF text, its task frame, task offset and rest posture.
+
+Bundled gains files (``models/gains/``, compiled into the extension like the bundled URDFs) are named
+``bundled:ROBOT-CONDITION`` wherever a path is taken (:data:`BUNDLED_GAINS`; ``models/gains/README.md`` gives the
+command that produced each)::
+
+    ts.simulate("khatib", condition="hydraulic", gains="bundled:sarcos-hydraulic")
 """
 
 from __future__ import annotations
@@ -30,10 +36,13 @@ from typing import Any, Iterable, Mapping, Optional, Union
 
 from . import _native
 
-__all__ = ["FORMAT", "gains_for", "read_gains_file", "robot_record", "write_gains_file"]
+__all__ = ["BUNDLED_GAINS", "FORMAT", "gains_for", "read_gains_file", "robot_record", "write_gains_file"]
 
 #: The format tag of a gains file.
 FORMAT = "taskspace-gains/1"
+#: The names of the bundled gains files (``gains="bundled:NAME"``), ``ROBOT-CONDITION``.
+BUNDLED_GAINS = tuple(_native.bundled_gains_names())
+_BUNDLED_PREFIX = "bundled:"
 
 _TOP = (
     "format",
@@ -137,9 +146,12 @@ def _check(content: Mapping[str, Any], source: str) -> None:
 
 
 def read_gains_file(path: Union[str, "os.PathLike[str]"], robot=None) -> dict:
-    """The content of a gains file, checked (see the module documentation); with ``robot``, also that the file
-    was tuned for it (URDF hash, task frame, rest posture)."""
-    text = Path(path).read_text()
+    """The content of a gains file (a path, or ``bundled:NAME``), checked (see the module documentation); with
+    ``robot``, also that the file was tuned for it (URDF hash, task frame, rest posture)."""
+    if isinstance(path, str) and path.startswith(_BUNDLED_PREFIX):
+        text = _native.bundled_gains(path)
+    else:
+        text = Path(path).read_text()
     try:
         content = json.loads(text)
     except json.JSONDecodeError as e:

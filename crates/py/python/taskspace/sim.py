@@ -317,8 +317,9 @@ def simulate(
     result on the robot it records), or ``law`` and the keyword ``options`` of :func:`experiment_config`
     (``condition``, ``period``, ``trajectory``, ``gains``, ``seed``, ``model_error``). ``robot`` defaults to the
     bundled arm (with ``config``: the robot the config describes; a different one is an error); ``mcap`` writes
-    a log for Foxglove. ``gains`` may also be a gains file (a path: :mod:`taskspace.gains_file`), whose tuned
-    gains of ``law`` are used after checking that the file was tuned for the robot.
+    a log for Foxglove. ``gains`` may also be a gains file (a path, or ``"bundled:sarcos-hydraulic"``:
+    :mod:`taskspace.gains_file`), whose tuned gains of ``law`` are used after checking that the file was tuned
+    for the robot.
     """
     if isinstance(options.get("gains"), (str, os.PathLike)):
         from .gains_file import gains_for
@@ -442,7 +443,7 @@ def table(
     (default 8, 4, 2 s) on the figure-8 under one condition, all runs with the same seed, on ``robot`` (default
     the bundled arm) with its :func:`default_gains` overridden by ``gains``.
 
-    ``gains``: overrides of the default gains for every law, or a gains file (a path, see
+    ``gains``: overrides of the default gains for every law, or a gains file (a path or ``"bundled:NAME"``, see
     :mod:`taskspace.gains_file`, checked against ``robot``) whose tuned gains each law then runs with; every law
     asked for must be in it. The table records them (``gains_by_law``)."""
     robot = _robot_arg("table", robot)

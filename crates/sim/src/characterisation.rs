@@ -337,7 +337,31 @@ mod tests {
     }
 
     #[test]
-    fn the_torque_servo_follows_a_slow_command_and_the_load_speed_takes_its_bandwidth_without_compensation() {
+    fn the_blocked_torque_loop_has_its_design_bandwidth_and_overshoot_on_the_default_arm_and_the_panda() {
+        // The servo design (spool, oil column and sampling in its model, gains scheduled on the position) gives
+        // every blocked joint its design bandwidth within 10 % and the design's overshoot within 3 points, at the
+        // rest posture of either arm; the textbook PI's stated overshoot (12 %) too.
+        let pi = HydraulicConfig { integral_ratio: 0.1, setpoint_weight: 1.0, ..HydraulicConfig::default() };
+        for (robot, config, joints) in [
+            (Robot::default_arm(), HydraulicConfig::default(), 0..7),
+            (Robot::bundled("panda").unwrap(), HydraulicConfig::default(), 0..7),
+            (Robot::default_arm(), pi, 3..4),
+        ] {
+            let design = config.servo_design().unwrap();
+            assert!((design.bandwidth_hz / config.torque_bandwidth_hz - 1.0).abs() < 1e-3, "{design:?}");
+            let plant = PlantConfig { actuator: ActuatorConfig::Hydraulic(config.clone()), ..hydraulic() };
+            for joint in joints {
+                let c = characterise(&robot.model, &plant, &robot.rest, joint, Load::Blocked, &BenchConfig::default()).unwrap();
+                let measured = c.bandwidth_hz.expect("a bandwidth");
+                let name = &c.joint;
+                assert!((measured / config.torque_bandwidth_hz - 1.0).abs() < 0.1, "{name}: {measured} Hz, design {design:?}");
+                assert!((c.overshoot - design.overshoot).abs() < 0.03, "{name}: overshoot {}, design {design:?}", c.overshoot);
+            }
+        }
+    }
+
+    #[test]
+    fn the_torque_servo_follows_a_slow_command_and_its_bandwidth_falls_with_the_load_speed_unless_compensated() {
         let robot = Robot::default_arm();
         let with_compensation = |k_v| PlantConfig {
             actuator: ActuatorConfig::Hydraulic(HydraulicConfig { velocity_compensation: k_v, ..HydraulicConfig::default() }),
@@ -351,19 +375,23 @@ mod tests {
             assert!((blocked.magnitude[0] - 1.0).abs() < 0.02, "joint {joint}: |G(1 Hz)| = {}", blocked.magnitude[0]);
             assert!(blocked.phase_deg[0].abs() < 5.0, "joint {joint}: phase {}", blocked.phase_deg[0]);
             let blocked = blocked.bandwidth_hz.expect("a finite bandwidth");
-            // Driven at 0.8 of its speed limit, the piston's flow D q̇ is one the torque loop must supply: without
-            // the load-velocity compensation the loop loses most of its bandwidth (measured at most 17 Hz against
-            // 63-67 Hz blocked); with it the joint keeps at least half (34-82 Hz).
-            let speed = 0.8 * robot.model.joints()[joint].limits.velocity;
-            let driven = |k_v| {
+            // Driven through its range, the piston's flow D q̇ is one the torque loop must supply. Without the
+            // load-velocity compensation the bandwidth falls as the joint moves faster, to less than 60 % of the
+            // blocked one at 0.8 of the speed limit; the full compensation removes most of the fall (more than 70 %
+            // kept). Measured with this bench on joints 0, 3 and 6: 28.2, 28.1, 27.9 Hz blocked; without the
+            // compensation 18.8, 14.9, 12.6 Hz at 0.4 q̇_max and 14.0, 10.2, 9.8 Hz at 0.8; with it 25.3, 23.2,
+            // 20.8 Hz at 0.8.
+            let driven = |k_v, fraction: f64| {
+                let speed = fraction * robot.model.joints()[joint].limits.velocity;
                 let c = characterise(&robot.model, &with_compensation(k_v), &robot.rest, joint, Load::Driven { speed }, &bench).unwrap();
                 // No crossing: below -3 dB from the first frequency on, or above it over the whole band.
                 let fallback = if c.magnitude[0] < std::f64::consts::FRAC_1_SQRT_2 { 0.0 } else { f64::INFINITY };
                 c.bandwidth_hz.unwrap_or(fallback)
             };
-            let (bare, compensated) = (driven(0.0), driven(1.0));
-            assert!(bare < blocked / 3.0, "joint {joint}: {bare} Hz driven without compensation, {blocked} Hz blocked");
-            assert!(compensated > blocked / 2.0, "joint {joint}: {compensated} Hz driven with compensation, {blocked} Hz blocked");
+            let (slow, fast, compensated) = (driven(0.0, 0.4), driven(0.0, 0.8), driven(1.0, 0.8));
+            assert!(fast < slow && slow < blocked, "joint {joint}: {blocked} Hz blocked, {slow} and {fast} Hz driven at 0.4 and 0.8 q̇_max");
+            assert!(fast < 0.6 * blocked, "joint {joint}: {fast} Hz driven without compensation, {blocked} Hz blocked");
+            assert!(compensated > 0.7 * blocked, "joint {joint}: {compensated} Hz driven with compensation, {blocked} Hz blocked");
         }
     }
 

@@ -57,7 +57,7 @@ pub mod sensor;
 pub mod table;
 pub mod trajectory;
 
-pub use actuator::{ActuatorConfig, HydraulicConfig, HydraulicSignals};
+pub use actuator::{ActuatorConfig, HydraulicConfig, HydraulicSignals, ServoDesign};
 pub use characterisation::{characterise, BenchConfig, Characterisation, Load};
 pub use condition::{Condition, ControllerModel, Engine};
 pub use contact::{ContactMetrics, Obstacle, Push};

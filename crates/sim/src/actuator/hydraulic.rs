@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! servo (rate f_s):  τ_m = D (p_a - p_b)                                        (load-pressure torque sensing)
-//!                    u   = sat( K_p (c - τ_m) + I + k_v D q̇ / K_q(p) ),  İ = K_i (c - τ_m)
+//!                    u   = sat( K_p(q) (b c - τ_m) + I + k_v D q̇ / K_q(p) ),  İ = K_i(q) (c - τ_m)
 //! spool:             ẍ_v = ω_v² (u - x_v) - 2 ζ_v ω_v ẋ_v,   |x_v| ≤ 1          (second order, mechanical stop)
 //! opening:           a = sign(x_v) max(|x_v| - d, 0) / (1 - d)                  (dead band d of an overlapped spool)
 //! orifices:          q = k a g(Δp),  g(Δp) = sign(Δp) √|Δp| above p_tr, C¹ and linear through 0 below it
@@ -24,15 +24,33 @@
 //! - dead volume `V_0` a fraction of the swept volume `D (q_upper - q_lower)` (hoses, ports, manifold);
 //! - internal leakage `C_l` passing `leakage_fraction` of the rated flow at the full pressure difference.
 //!
-//! Torque servo gains, per joint, from the linearised blocked actuator (Merritt §6): with the nominal flow gain
-//! `K_q = k √((p_s - p_r) / 2)` and the total volume `V_t = V_a + V_b`, `τ̇ = (4 β D K_q / V_t) x_v` at a
-//! centred spool, so `K_p = ω_c V_t / (4 β D K_q)` makes the blocked torque loop first order with bandwidth
-//! `ω_c = 2π torque_bandwidth_hz` (when the spool is faster than `ω_c`), and `K_i = integral_ratio ω_c K_p`
-//! puts the PI zero a decade-ish below. The velocity feedforward `k_v D q̇ / K_q(p)` (the valve opening that
-//! passes the load flow `D q̇` at the present pressures) is the load-velocity compensation of Boaventura et al.
-//! ("Model-based hydraulic impedance control for dynamic robots", T-RO 2015) and Focchi et al. on HyQ: without
-//! it the piston's motion is a flow the torque loop must fight, and the torque bandwidth falls with the load
-//! speed.
+//! Torque servo gains, per joint, from the linearised blocked actuator (Merritt §6) with the spool and the
+//! sampling ([`HydraulicConfig::servo_design`]). With the nominal flow gain `K_q = k √((p_s - p_r) / 2)`, a
+//! centred spool and the joint at `q`, the blocked load torque obeys `τ̇ = K_h(q) x_v` with the oil column's
+//! gain `K_h(q) = β D K_q (1/V_a(q) + 1/V_b(q))` (`4 β D K_q / V_t` at mid-stroke, a third more at the ends of
+//! the range). The blocked loop's linear model is then the same for every joint once the gains are written as
+//! `g = K_p K_h` (1/s) and `g_i = K_i K_h` (1/s²):
+//!
+//! ```text
+//! x_v / u = ω_v² / (s² + 2 ζ_v ω_v s + ω_v²),   τ / x_v = K_h / s,   u held over each servo period T_s
+//! u_k = K_p (b c_k - τ_k) + I_k,  I_k = I_{k-1} + K_i T_s (c_k - τ_k)          (the servo, sampled at 1/T_s)
+//! ```
+//!
+//! discretised exactly under the zero-order hold, `b` the setpoint weight of a two-degree-of-freedom PI. The
+//! design puts the PI zero at `integral_ratio` of the bandwidth (`g_i = integral_ratio 2π f_b g`) and finds the
+//! smallest `g` at which the closed loop `τ / c` is at -3 dB at `f_b = torque_bandwidth_hz` (the loop must stay
+//! stable on the way, or the bandwidth is refused as beyond what the spool and the servo rate allow); it states
+//! the model's step overshoot and peak magnitude. The servo schedules its gains on the joint position,
+//! `K_p(q) = g / K_h(q)`, `K_i(q) = g_i / K_h(q)`, so the blocked loop has its design bandwidth at every posture
+//! (without the scheduling, the oil column's stiffer ends would raise it: near `f_b` the bandwidth grows about
+//! as the loop gain squared). Default: `f_b = 30` Hz with the 100 Hz spool at 2 kHz, the zero at `0.3 f_b` and
+//! `b = 0.5`: `g = 0.92 · 2π f_b`, 0 % overshoot, no peaking, a gain margin of 3.7. The earlier rule, `g = 2π f_b`
+//! from a first-order model without the spool and a textbook PI with its zero at `0.2 f_b`, measured 64-69 Hz
+//! with 21-24 % overshoot for a "30 Hz" design; the same model reproduces that (`crates/sim/README.md`). The
+//! velocity feedforward `k_v D q̇ / K_q(p)` (the valve opening that passes the load flow `D q̇` at the present
+//! pressures) is the load-velocity compensation of Boaventura et al. ("Model-based hydraulic impedance control
+//! for dynamic robots", T-RO 2015) and Focchi et al. on HyQ: without it the piston's motion is a flow the
+//! torque loop must fight, and the torque bandwidth falls with the load speed.
 //!
 //! Pressures are clamped to `[p_r, p_s]`: ideal anti-cavitation check valves (to return) and relief valves (to
 //! supply pressure), standard on servo actuators; [`HydraulicServo::relief_events`] counts how often they act.
@@ -58,7 +76,7 @@
 //!   with the exact 2x2 Jacobian of the flows (so the stiff laminar region near Δp = 0 and the stiff edges
 //!   near the supply pressure cannot blow up). The pressures' torque then replaces the prediction.
 
-use nalgebra::Matrix3;
+use nalgebra::{Complex, Matrix3, Matrix4, Vector3};
 use serde::{Deserialize, Serialize};
 use taskspace_dynamics::Model;
 
@@ -106,12 +124,24 @@ pub struct HydraulicConfig {
     /// Rate of the local torque servo in the joint electronics (Hz), default 2000; the plant rate must be a
     /// whole multiple of it (SL ran this arm's motor servo at 1080 Hz; joint electronics run at kHz).
     pub servo_rate_hz: f64,
-    /// Target bandwidth `ω_c / 2π` of the blocked joint's torque loop (Hz) from which the gains are derived,
-    /// default 30 (the 5 ms first-order valve of the `hydraulic` preset is 32 Hz; the spool at 100 Hz and the
-    /// sampling at 2 kHz lower what is achieved: measure it with the `actuator` example).
+    /// Design bandwidth `f_b` (Hz): the -3 dB frequency of the blocked joint's torque loop, spool and sampling
+    /// included ([`HydraulicConfig::servo_design`]), default 30. Where it comes from: the closed torque loop of a
+    /// hydraulic arm acts as a lag of roughly 1-10 ms (`shared/notes/sarcos-master-arm.md`, slower than its
+    /// 250 Hz class valves); 30 Hz is a 5.3 ms lag, the `hydraulic` preset's 5 ms first-order valve (32 Hz),
+    /// so the two presets differ in the actuator's structure, not in its bandwidth. It leaves the 100 Hz spool
+    /// 3.3x above the loop.
     pub torque_bandwidth_hz: f64,
-    /// The PI zero as a fraction of `ω_c` (`K_i = integral_ratio ω_c K_p`), default 0.2; 0 is a P servo.
+    /// The PI zero as a fraction of `f_b` (`g_i = integral_ratio 2π f_b g`), default 0.3 (at 9 Hz: the
+    /// integral removes the steady error of the leakage, about 2 % of the torque with a P servo, and of any flow
+    /// the compensation misses); 0 is a P servo. With `setpoint_weight` 0.5 the default design has no overshoot
+    /// and no peaking; with the weight at 1, a PI zero at 0.1 gives 12 % overshoot and 14 % peaking at 6 Hz
+    /// (the design states them, [`HydraulicConfig::servo_design`]).
     pub integral_ratio: f64,
+    /// Setpoint weight `b` of the two-degree-of-freedom PI, `u = K_p (b c - τ_m) + K_i ∫ (c - τ_m)` (Åström and
+    /// Hägglund, "PID Controllers", 1995, §4.4), in `[0, 1]`, default 0.5: the feedback is the PI's, and the
+    /// command meets only half the proportional gain, which takes the PI zero's overshoot and peaking out of
+    /// the command response. 1 is the textbook PI on the error.
+    pub setpoint_weight: f64,
     /// Gain `k_v` of the load-velocity compensation, default 1 (full compensation, as Boaventura and Focchi); 0
     /// removes it.
     pub velocity_compensation: f64,
@@ -139,7 +169,8 @@ impl Default for HydraulicConfig {
             current_limit: 1.0,
             servo_rate_hz: 2000.0,
             torque_bandwidth_hz: 30.0,
-            integral_ratio: 0.2,
+            integral_ratio: 0.3,
+            setpoint_weight: 0.5,
             velocity_compensation: 1.0,
             substeps: 2,
         }
@@ -178,6 +209,7 @@ impl HydraulicConfig {
         positive("servo_rate_hz", self.servo_rate_hz)?;
         positive("torque_bandwidth_hz", self.torque_bandwidth_hz)?;
         field("integral_ratio", self.integral_ratio, self.integral_ratio >= 0.0, "finite and >= 0")?;
+        field("setpoint_weight", self.setpoint_weight, (0.0..=1.0).contains(&self.setpoint_weight), "in [0, 1]")?;
         field("velocity_compensation", self.velocity_compensation, self.velocity_compensation >= 0.0, "finite and >= 0")?;
         if self.substeps == 0 {
             return Err(SimError::InvalidConfig("plant.actuator.substeps must be at least 1, got 0".into()));
@@ -191,6 +223,166 @@ impl HydraulicConfig {
             )));
         }
         Ok(())
+    }
+}
+
+/// The torque servo's design for the blocked joint's linear model (module documentation), the same for every
+/// joint in the normalised gains.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ServoDesign {
+    /// `g = K_p K_h` (1/s): the proportional gain times the oil column's gain.
+    pub loop_gain: f64,
+    /// `g_i = K_i K_h` (1/s²).
+    pub integral_gain: f64,
+    /// The model's -3 dB bandwidth with these gains (Hz): where `|τ / c|` first falls through `1/√2` on a log
+    /// grid from `f_b / 1000` (the design bandwidth, unless a PI's low-frequency dip crosses first).
+    pub bandwidth_hz: f64,
+    /// The model's step overshoot, as a fraction of the step.
+    pub overshoot: f64,
+    /// The model's largest `|τ / c|` over frequency (1 = no peaking).
+    pub peak_magnitude: f64,
+}
+
+/// The blocked joint's torque loop, linear and sampled (module documentation), in the normalised gains.
+struct BlockedLoop {
+    /// Spool and oil column `[x, ẋ, τ/K_h]` over one servo period under the held current: `Φ`, `Γ`.
+    phi: Matrix3<f64>,
+    gamma: Vector3<f64>,
+    period: f64,
+}
+
+impl BlockedLoop {
+    fn new(config: &HydraulicConfig) -> Self {
+        let w = 2.0 * std::f64::consts::PI * config.spool_frequency_hz;
+        let z = config.spool_damping;
+        let period = 1.0 / config.servo_rate_hz;
+        let mut a = Matrix4::zeros();
+        a[(0, 1)] = 1.0;
+        a[(1, 0)] = -w * w;
+        a[(1, 1)] = -2.0 * z * w;
+        a[(1, 3)] = w * w;
+        a[(2, 0)] = 1.0;
+        let e = (a * period).exp();
+        BlockedLoop { phi: e.fixed_view::<3, 3>(0, 0).into_owned(), gamma: e.fixed_view::<3, 1>(0, 3).into_owned(), period }
+    }
+
+    /// `τ / c` at `f` (Hz) with the gains `(g, g_i)` and the setpoint weight `b`: `(b g + I) P / (1 + C P)`,
+    /// `P(z) = [0 0 1] (z I - Φ)⁻¹ Γ`, `I(z) = g_i T_s z / (z - 1)`, `C = g + I`.
+    fn response(&self, (g, gi): (f64, f64), b: f64, f: f64) -> Complex<f64> {
+        let z = Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * f * self.period);
+        let m = Matrix3::from_fn(|r, c| if r == c { z } else { Complex::from(0.0) } - self.phi[(r, c)]);
+        let inverse = m.try_inverse().expect("z on the unit circle is not a pole of a stable spool");
+        let p: Complex<f64> = (0..3).map(|c| inverse[(2, c)] * self.gamma[c]).sum();
+        let integral = gi * self.period * z / (z - 1.0);
+        (b * g + integral) * p / (1.0 + (g + integral) * p)
+    }
+
+    /// Whether the sampled closed loop `[x, ẋ, τ/K_h, I]` is stable.
+    fn stable(&self, (g, gi): (f64, f64)) -> bool {
+        let t = self.period;
+        let mut closed = Matrix4::zeros();
+        closed.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.phi);
+        // u = (g + g_i T) (c - τ) + I_{k-1}: the state feedback on τ and on the integrator.
+        for r in 0..3 {
+            closed[(r, 2)] -= self.gamma[r] * (g + gi * t);
+            closed[(r, 3)] += self.gamma[r];
+        }
+        closed[(3, 2)] = -gi * t;
+        closed[(3, 3)] = 1.0;
+        let inside = |l: &Complex<f64>| l.norm() < 1.0 - 1e-9;
+        if gi == 0.0 {
+            // A P servo: the integrator stays 0 (its eigenvalue 1 is neither driven nor seen); the loop is the rest.
+            closed.fixed_view::<3, 3>(0, 0).into_owned().complex_eigenvalues().iter().all(inside)
+        } else {
+            closed.complex_eigenvalues().iter().all(inside)
+        }
+    }
+
+    /// The step response's overshoot (fraction), run until the slowest of the loop (10 / f_b) and the PI zero
+    /// (5 / (integral_ratio f_b)) has settled.
+    fn overshoot(&self, (g, gi): (f64, f64), b: f64, duration: f64) -> f64 {
+        let steps = ((duration / self.period).ceil() as usize).min(10_000_000);
+        let (mut s, mut integral, mut peak) = (Vector3::zeros(), 0.0, 0.0f64);
+        for _ in 0..steps {
+            let e = 1.0 - s[2];
+            integral += gi * self.period * e;
+            s = self.phi * s + self.gamma * (g * (b - s[2]) + integral);
+            peak = peak.max(s[2] - 1.0);
+        }
+        peak
+    }
+}
+
+impl HydraulicConfig {
+    /// The torque servo's gains for the design bandwidth (module documentation): the smallest loop gain `g` at
+    /// which the blocked loop's linear model, spool and sampling included, is at -3 dB at
+    /// `torque_bandwidth_hz`, with its stated overshoot and peaking; an error if no stable loop reaches it.
+    pub fn servo_design(&self) -> Result<ServoDesign, SimError> {
+        let fb = self.torque_bandwidth_hz;
+        let wb = 2.0 * std::f64::consts::PI * fb;
+        let model = BlockedLoop::new(self);
+        let gains = |g: f64| (g, self.integral_ratio * wb * g);
+        let b = self.setpoint_weight;
+        let cut = std::f64::consts::FRAC_1_SQRT_2;
+        let beyond = || {
+            SimError::InvalidConfig(format!(
+                "plant.actuator.torque_bandwidth_hz {fb} Hz is beyond what the {} Hz spool and the {} Hz servo reach with \
+                 a stable torque loop",
+                self.spool_frequency_hz, self.servo_rate_hz
+            ))
+        };
+        if !(fb < 0.5 * self.servo_rate_hz) {
+            return Err(beyond());
+        }
+        // Up a geometric ladder of gains to the first that reaches -3 dB at f_b, then bisection.
+        let (mut lo, mut hi) = (0.0, 1e-3 * wb);
+        loop {
+            if !model.stable(gains(hi)) {
+                return Err(beyond());
+            }
+            if model.response(gains(hi), b, fb).norm() >= cut {
+                break;
+            }
+            lo = hi;
+            hi *= 1.05;
+            if hi > 1e3 * wb {
+                return Err(beyond());
+            }
+        }
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if model.response(gains(mid), b, fb).norm() >= cut {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let chosen = gains(hi);
+        let settle = if self.integral_ratio > 0.0 { (10.0 / fb).max(5.0 / (self.integral_ratio * fb)) } else { 10.0 / fb };
+        // The peak and the first -3 dB crossing over frequency, on a log grid from f_b / 1000 to Nyquist.
+        let (f0, nyquist) = (1e-3 * fb, 0.5 * self.servo_rate_hz);
+        let grid: Vec<(f64, f64)> = (0..=4000)
+            .map(|k| {
+                let f = f0 * (nyquist / f0).powf(k as f64 / 4000.0);
+                (f, model.response(chosen, b, f).norm())
+            })
+            .collect();
+        let peak_magnitude = grid.iter().map(|&(_, m)| m).fold(0.0, f64::max);
+        let bandwidth_hz = grid
+            .windows(2)
+            .find(|w| w[1].1 < cut)
+            .map(|w| {
+                let s = (w[0].1 - cut) / (w[0].1 - w[1].1);
+                (w[0].0.ln() + s * (w[1].0.ln() - w[0].0.ln())).exp()
+            })
+            .unwrap_or(nyquist);
+        Ok(ServoDesign {
+            loop_gain: chosen.0,
+            integral_gain: chosen.1,
+            bandwidth_hz,
+            overshoot: model.overshoot(chosen, b, settle),
+            peak_magnitude,
+        })
     }
 }
 
@@ -211,9 +403,10 @@ pub struct JointHydraulics {
     pub lower: f64,
     /// Upper end of the range (rad).
     pub upper: f64,
-    /// Proportional gain `K_p` (unit opening per N m).
+    /// Proportional gain `K_p` at mid-stroke (unit opening per N m); the servo scales it by
+    /// `4 / (V_t (1/V_a(q) + 1/V_b(q)))` with the position (module documentation).
     pub kp: f64,
-    /// Integral gain `K_i` (unit opening per N m s).
+    /// Integral gain `K_i` at mid-stroke (unit opening per N m s), scaled like `kp`.
     pub ki: f64,
 }
 
@@ -343,7 +536,7 @@ impl HydraulicServo {
         config.validate(plant.rate_hz)?;
         let span = config.supply_pressure - config.return_pressure;
         let nominal_edge = (0.5 * span).sqrt();
-        let omega_c = 2.0 * std::f64::consts::PI * config.torque_bandwidth_hz;
+        let design = config.servo_design()?;
         let mut joints = Vec::with_capacity(model.nv());
         for joint in model.joints() {
             let limits = joint.limits;
@@ -370,7 +563,8 @@ impl HydraulicServo {
             let dead_volume = config.dead_volume_fraction * swept;
             let total_volume = 2.0 * dead_volume + swept;
             let flow_gain = valve_coefficient * nominal_edge;
-            let kp = omega_c * total_volume / (4.0 * config.bulk_modulus * displacement * flow_gain);
+            // The oil column's gain at mid-stroke, K_h = 4 β D K_q / V_t; the servo scales it with the position.
+            let oil_gain = 4.0 * config.bulk_modulus * displacement * flow_gain / total_volume;
             joints.push(JointHydraulics {
                 displacement,
                 valve_coefficient,
@@ -379,8 +573,8 @@ impl HydraulicServo {
                 total_volume,
                 lower: limits.lower,
                 upper: limits.upper,
-                kp,
-                ki: config.integral_ratio * omega_c * kp,
+                kp: design.loop_gain / oil_gain,
+                ki: design.integral_gain / oil_gain,
             });
         }
         let steps_per_servo = (plant.rate_hz / config.servo_rate_hz).round() as usize;
@@ -453,9 +647,11 @@ impl HydraulicServo {
         ((j.dead_volume + j.displacement * (q - j.lower)).max(floor), (j.dead_volume + j.displacement * (j.upper - q)).max(floor))
     }
 
-    /// The steady state delivering `tau` at rest: load pressure `τ / D` split symmetrically about the mean of
-    /// supply and return, the spool open just enough to pass the leakage, the integrator holding that opening.
-    pub(crate) fn reset(&mut self, _q: &[f64], _v: &[f64], tau: &mut [f64]) {
+    /// The steady state delivering `tau` at the joint speed `v`: load pressure `τ / D` split symmetrically about
+    /// the mean of supply and return, the spool open just enough to pass the leakage and the load flow `D v`,
+    /// the integrator holding the part of that opening that the velocity compensation and the proportional
+    /// term (`K_p (b - 1) τ` at a zero error) do not give.
+    pub(crate) fn reset(&mut self, q: &[f64], v: &[f64], tau: &mut [f64]) {
         let c = &self.config;
         let mean = 0.5 * (c.supply_pressure + c.return_pressure);
         for i in 0..self.joints.len() {
@@ -464,61 +660,79 @@ impl HydraulicServo {
             let (pa, pb) = (mean + 0.5 * load, mean - 0.5 * load);
             self.pressure_a[i] = pa;
             self.pressure_b[i] = pb;
-            // Leakage A -> B must be replaced: into A from supply and out of B to return when it is positive.
-            let leak = j.leakage * (pa - pb);
-            let edge = if leak >= 0.0 {
-                0.5 * (orifice(c.supply_pressure - pa, c.laminar_pressure, self.sqrt_laminar).0
-                    + orifice(pb - c.return_pressure, c.laminar_pressure, self.sqrt_laminar).0)
-            } else {
-                0.5 * (orifice(pa - c.return_pressure, c.laminar_pressure, self.sqrt_laminar).0
-                    + orifice(c.supply_pressure - pb, c.laminar_pressure, self.sqrt_laminar).0)
-            };
-            let opening = if edge > 0.0 { (leak / (j.valve_coefficient * edge)).clamp(-1.0, 1.0) } else { 0.0 };
+            // Into A from supply and out of B to return when positive: the leakage A -> B and the load flow.
+            let flow = j.leakage * (pa - pb) + j.displacement * v[i];
+            let edge = self.edge(pa, pb, flow);
+            let opening = if edge > 0.0 { (flow / (j.valve_coefficient * edge)).clamp(-1.0, 1.0) } else { 0.0 };
             let x = opening.signum() * (opening.abs() * (1.0 - c.spool_dead_band) + c.spool_dead_band);
             let x = if opening == 0.0 { 0.0 } else { x };
             self.spool[i] = x;
             self.spool_rate[i] = 0.0;
-            self.integral[i] = x;
-            self.current[i] = x;
             tau[i] = j.displacement * (pa - pb);
+            let proportional = self.schedule(i, q[i]) * j.kp * (c.setpoint_weight - 1.0) * tau[i];
+            self.integral[i] = (x - self.compensation(i, v[i]) - proportional).clamp(-c.current_limit, c.current_limit);
+            self.current[i] = x;
         }
         self.steps_since_servo = 0;
         self.supply_energy = 0.0;
         self.relief_events = 0;
     }
 
+    /// The mean `g(Δp)` of the two metering edges that pass a flow of the sign of `flow` into A (supply -> A and
+    /// B -> return when it is positive, A -> return and supply -> B otherwise).
+    fn edge(&self, pa: f64, pb: f64, flow: f64) -> f64 {
+        let c = &self.config;
+        let g = |dp: f64| orifice(dp, c.laminar_pressure, self.sqrt_laminar).0;
+        if flow >= 0.0 {
+            0.5 * (g(c.supply_pressure - pa) + g(pb - c.return_pressure))
+        } else {
+            0.5 * (g(pa - c.return_pressure) + g(c.supply_pressure - pb))
+        }
+    }
+
+    /// The servo's gain schedule of joint `i` at the position `q`: `K_h(mid-stroke) / K_h(q) = 4 / (V_t (1/V_a +
+    /// 1/V_b))`, which keeps the loop gain `K_p K_h` at its design value.
+    fn schedule(&self, i: usize, q: f64) -> f64 {
+        let (va, vb) = self.volumes(i, q);
+        4.0 / (self.joints[i].total_volume * (1.0 / va + 1.0 / vb))
+    }
+
+    /// The load-velocity compensation of joint `i` at the speed `v`: the opening `k_v D v / K_q(p)` that passes
+    /// `k_v` times the load flow `D v` at the present edge drops.
+    fn compensation(&self, i: usize, v: f64) -> f64 {
+        let j = &self.joints[i];
+        let load_flow = j.displacement * v;
+        let edge = self.edge(self.pressure_a[i], self.pressure_b[i], load_flow);
+        self.config.velocity_compensation * load_flow / (j.valve_coefficient * edge.max(self.sqrt_laminar))
+    }
+
     /// The servo's valve current for joint `i` from the torque command `command`, the measured load torque and
-    /// the joint speed `v`, and its integrator's new value (the servo samples once per servo period and holds
-    /// the current in between).
-    fn servo_law(&self, i: usize, command: f64, v: f64) -> (f64, f64) {
+    /// the joint position `q` and speed `v`, and its integrator's new value (the servo samples once per servo
+    /// period and holds the current in between).
+    fn servo_law(&self, i: usize, command: f64, q: f64, v: f64) -> (f64, f64) {
         let c = &self.config;
         let j = self.joints[i];
         let (pa, pb) = (self.pressure_a[i], self.pressure_b[i]);
-        let error = command - j.displacement * (pa - pb);
+        let measured = j.displacement * (pa - pb);
+        let error = command - measured;
         let limit = c.current_limit;
-        // Load-velocity compensation: the opening that passes D v at the present edge drops.
-        let load_flow = j.displacement * v;
-        let edge = if load_flow >= 0.0 {
-            0.5 * (orifice(c.supply_pressure - pa, c.laminar_pressure, self.sqrt_laminar).0
-                + orifice(pb - c.return_pressure, c.laminar_pressure, self.sqrt_laminar).0)
-        } else {
-            0.5 * (orifice(pa - c.return_pressure, c.laminar_pressure, self.sqrt_laminar).0
-                + orifice(c.supply_pressure - pb, c.laminar_pressure, self.sqrt_laminar).0)
-        };
-        let compensation = c.velocity_compensation * load_flow / (j.valve_coefficient * edge.max(self.sqrt_laminar));
-        // PI with the integrator clamped to the current range (anti-windup).
-        let integral = (self.integral[i] + j.ki * error * self.servo_period).clamp(-limit, limit);
-        ((j.kp * error + integral + compensation).clamp(-limit, limit), integral)
+        let compensation = self.compensation(i, v);
+        // The gains scheduled on the oil column's gain at q: K_h(q) / K_h(mid-stroke) = V_t (1/V_a + 1/V_b) / 4.
+        let schedule = self.schedule(i, q);
+        // The two-degree-of-freedom PI, the integrator clamped to the current range (anti-windup).
+        let integral = (self.integral[i] + schedule * j.ki * error * self.servo_period).clamp(-limit, limit);
+        let proportional = schedule * j.kp * (c.setpoint_weight * command - measured);
+        ((proportional + integral + compensation).clamp(-limit, limit), integral)
     }
 
     /// The valve current joint `i` holds over the step that starts now: a new servo sample if one is due.
-    fn current_for_step(&self, i: usize, command: f64, v: f64) -> f64 {
+    fn current_for_step(&self, i: usize, command: f64, q: f64, v: f64) -> f64 {
         #[cfg(test)]
         if let Some(u) = self.open_loop {
             return u;
         }
         if self.steps_since_servo == 0 {
-            self.servo_law(i, command, v).0
+            self.servo_law(i, command, q, v).0
         } else {
             self.current[i]
         }
@@ -531,7 +745,7 @@ impl HydraulicServo {
     /// Nothing is advanced.
     pub(crate) fn begin_step(&mut self, h: f64, command: &[f64], q: &[f64], v: &[f64]) {
         for i in 0..self.joints.len() {
-            let u = self.current_for_step(i, command[i], v[i]);
+            let u = self.current_for_step(i, command[i], q[i], v[i]);
             let now = self.state(i);
             let (_, _, _, mean) = self.integrate(i, u, now, h, (q[i], v[i]), (q[i] + h * v[i], v[i]));
             let d = self.joints[i].displacement;
@@ -559,8 +773,8 @@ impl HydraulicServo {
         if self.steps_since_servo == 0 {
             for i in 0..self.joints.len() {
                 // The same current `begin_step` predicted with; the integrator is committed here.
-                let current = self.current_for_step(i, command[i], v0[i]);
-                self.integral[i] = self.servo_law(i, command[i], v0[i]).1;
+                let current = self.current_for_step(i, command[i], q0[i], v0[i]);
+                self.integral[i] = self.servo_law(i, command[i], q0[i], v0[i]).1;
                 self.current[i] = current;
             }
         }
@@ -805,6 +1019,8 @@ mod tests {
         expect(plant_config(HydraulicConfig { servo_rate_hz: 3000.0, ..h() }), "plant.actuator.servo_rate_hz 3000 Hz must divide the plant rate 2000 Hz");
         expect(plant_config(HydraulicConfig { servo_rate_hz: 4000.0, ..h() }), "must divide the plant rate");
         expect(plant_config(HydraulicConfig { substeps: 0, ..h() }), "plant.actuator.substeps");
+        expect(plant_config(HydraulicConfig { torque_bandwidth_hz: 500.0, ..h() }), "torque_bandwidth_hz 500 Hz is beyond what the 100 Hz spool");
+        expect(plant_config(HydraulicConfig { setpoint_weight: 1.5, ..h() }), "plant.actuator.setpoint_weight");
         expect(plant_config(HydraulicConfig { spool_dead_band: 0.5, ..h() }), "plant.actuator.spool_dead_band");
         expect(PlantConfig { valve_time_constant: 0.005, ..plant_config(h()) }, "valve_time_constant must be 0");
         expect(PlantConfig { torque_limit_scale: f64::INFINITY, ..plant_config(h()) }, "joint 'j' is sized from its effort limit");
@@ -814,6 +1030,27 @@ mod tests {
         assert!(err.contains("bulk_modulu"), "{err}");
         let ok: ActuatorConfig = serde_json::from_str(r#"{"kind": "hydraulic", "bulk_modulus": 1e9}"#).unwrap();
         assert_eq!(ok, ActuatorConfig::Hydraulic(HydraulicConfig { bulk_modulus: 1e9, ..h() }));
+    }
+
+    #[test]
+    fn the_servo_design_places_the_bandwidth_with_the_spool_and_states_the_overshoot() {
+        // The default two-degree-of-freedom PI: 30 Hz with 0.92 of the first-order rule's loop gain, no
+        // overshoot, no peaking. The textbook PI (b = 1) with its zero at 0.1 f_b: 12 % overshoot, 14 % peaking.
+        let d = HydraulicConfig::default().servo_design().unwrap();
+        let wb = 2.0 * std::f64::consts::PI * 30.0;
+        assert!((d.bandwidth_hz - 30.0).abs() < 0.03 && (0.88..0.96).contains(&(d.loop_gain / wb)), "{d:?}");
+        assert!((d.integral_gain / (0.3 * wb * d.loop_gain) - 1.0).abs() < 1e-12, "{d:?}");
+        assert!(d.overshoot < 0.005 && d.peak_magnitude < 1.001, "{d:?}");
+        let pi = HydraulicConfig { integral_ratio: 0.1, setpoint_weight: 1.0, ..HydraulicConfig::default() };
+        let pi = pi.servo_design().unwrap();
+        assert!((pi.bandwidth_hz - 30.0).abs() < 0.03 && (pi.overshoot - 0.124).abs() < 0.005, "{pi:?}");
+        assert!((pi.peak_magnitude - 1.138).abs() < 0.005, "{pi:?}");
+        // The old rule's gains (g = 2π f_b, the zero at 0.2 f_b, b = 1) in the same model: above 60 Hz and 24 %
+        // overshoot, as the bench measured them (64-69 Hz, 21-24 %).
+        let old = BlockedLoop::new(&HydraulicConfig::default());
+        let gains = (wb, 0.2 * wb * wb);
+        assert!(old.response(gains, 1.0, 60.0).norm() > std::f64::consts::FRAC_1_SQRT_2 && old.stable(gains));
+        assert!((old.overshoot(gains, 1.0, 1.0) - 0.24).abs() < 0.01);
     }
 
     #[test]

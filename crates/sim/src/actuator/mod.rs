@@ -23,7 +23,7 @@ mod ideal;
 mod joints;
 mod valve;
 
-pub use hydraulic::{HydraulicConfig, HydraulicSignals, JointHydraulics};
+pub use hydraulic::{HydraulicConfig, HydraulicSignals, JointHydraulics, ServoDesign};
 pub(crate) use hydraulic::HydraulicServo;
 pub(crate) use ideal::IdealTorqueSource;
 pub(crate) use joints::Joints;

@@ -9,12 +9,15 @@
 //! cargo run --release --example actuator -- --robot panda     # the actuators sized for another arm
 //! ```
 //!
-//! `--json` writes the Bode data (frequency, magnitude, phase) and the step responses for plotting.
+//! `--json` writes the Bode data (frequency, magnitude, phase) and the step responses for plotting. From
+//! Python, `ts.characterise(3, "blocked", condition="sarcos")` runs the same bench and
+//! `taskspace.analysis.bode_figure` draws the Bode diagram. Under a hydraulic actuator the header states the
+//! servo's design (`HydraulicConfig::servo_design`: the linear blocked loop's bandwidth, overshoot and peak).
 
 use std::process::ExitCode;
 
 use clap::Parser;
-use taskspace::sim::{characterise, BenchConfig, Characterisation, Condition, Load};
+use taskspace::sim::{characterise, ActuatorConfig, BenchConfig, Characterisation, Condition, Load};
 
 #[path = "common/robot_args.rs"]
 mod robot_args;
@@ -63,10 +66,23 @@ fn run(args: &Args) -> Result<(), String> {
     };
     let bench = BenchConfig { amplitude: args.amplitude, ..BenchConfig::default() };
     println!(
-        "Torque loop of the `{}` actuator on {}, amplitude {} of the effort limit, chirp {}-{} Hz over {} s\n",
-        args.condition,
-        robot.name, args.amplitude, bench.start_hz, bench.end_hz, bench.duration
+        "Torque loop of the `{}` actuator on {}, amplitude {} of the effort limit, chirp {}-{} Hz over {} s",
+        args.condition, robot.name, args.amplitude, bench.start_hz, bench.end_hz, bench.duration
     );
+    if let ActuatorConfig::Hydraulic(h) = &condition.plant.actuator {
+        let d = h.servo_design().map_err(|e| e.to_string())?;
+        println!(
+            "servo design for {} Hz (spool {} Hz, servo {} Hz): loop gain {:.3} x 2π f_b, model bandwidth {:.1} Hz, overshoot {:.1} %, peak {:.3}",
+            h.torque_bandwidth_hz,
+            h.spool_frequency_hz,
+            h.servo_rate_hz,
+            d.loop_gain / (2.0 * std::f64::consts::PI * h.torque_bandwidth_hz),
+            d.bandwidth_hz,
+            100.0 * d.overshoot,
+            d.peak_magnitude
+        );
+    }
+    println!();
     let speed_column = args.speed.map(|s| format!(" driven at {s} q̇_max: bandwidth (Hz) |")).unwrap_or_default();
     println!(
         "| joint | blocked: rise time 10-90 % (ms) | overshoot (%) | bandwidth (Hz) | moving against J = M_ii (kg m²) | bandwidth (Hz) |{speed_column}"

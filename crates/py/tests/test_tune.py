@@ -56,6 +56,22 @@ def test_the_tuner_improves_on_the_default_gains_and_its_gains_meet_the_constrai
     assert "trial" in r.summary() and "binding" in r.summary()
 
 
+def test_the_gain_margin_runs_are_made_wherever_they_can_change_the_result(acc1):
+    # Trial 0 (the defaults) and every trial that meets the other constraints and beats the best feasible
+    # trial so far; every trial better than the optimum is among them, so skipping the rest changes nothing.
+    best_so_far = None
+    for t in acc1.trials:
+        nominal_ok = t.diverged == 0 and t.effort is not None and t.effort <= tuning.EFFORT_BOUND
+        improves = nominal_ok and (best_so_far is None or t.score < best_so_far)
+        assert (t.margin_diverged is not None) == (t.number == 0 or improves), t
+        if t.feasible and (best_so_far is None or t.score < best_so_far):
+            best_so_far = t.score
+        if t.score < acc1.best.score and nominal_ok:
+            assert t.margin_diverged is not None and t.margin_diverged > 0, t
+    assert best_so_far == acc1.best.score and acc1.best.margin_diverged == 0
+    assert any(t.margin_diverged is None for t in acc1.trials)  # the runs it saves
+
+
 def test_search_spaces_hold_only_the_gains_each_law_uses():
     names = lambda law: [p.name for p in tuning.search_space(law)]  # noqa: E731
     assert names("vel-int") == names("vel") == ["kp", "joint_scale", "alpha"]

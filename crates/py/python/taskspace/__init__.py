@@ -25,6 +25,7 @@ arrays in and out::
     plant.advance(tau)                                # one control period: valve lag, friction, saturation
 
 Modules: :mod:`taskspace.dynamics` (the algorithms, also at top level), :mod:`taskspace.sim` (experiments),
+:mod:`taskspace.actuator` (the actuator bench: ``ts.characterise(3, "blocked", condition="sarcos")``),
 :mod:`taskspace.sweeps`, :mod:`taskspace.mcap_log`, :mod:`taskspace.analysis` (matplotlib plots; imported
 on first use), and :mod:`taskspace.report` (the paper's whole study, ``import taskspace.report``). The command
 line: ``python -m taskspace table --condition hydraulic --plot table.png``, ``python -m taskspace report``.
@@ -34,10 +35,11 @@ Errors: ``ValueError`` for an argument of the wrong type, dtype or shape; :class
 :class:`UrdfError` (a ``TaskspaceError``) for an invalid robot; ``FileNotFoundError`` for a missing file.
 """
 
-from . import dynamics, gains_file, mcap_log, sim, sweeps
+from . import actuator, dynamics, gains_file, mcap_log, sim, sweeps
 from ._native import Controller, Frame, Joint, Model, Plant, Robot, TaskspaceError, Trajectory, UrdfError, __version__
 from .dynamics import *  # noqa: F401,F403  (the algorithms, also at top level like Pinocchio's)
 from .dynamics import __all__ as _dynamics_all
+from .actuator import Characterisation, characterise
 from .mcap_log import McapLog, read_mcap
 from .sim import (
     CONDITIONS,
@@ -59,6 +61,7 @@ from .sweeps import grid, sweep
 
 __all__ = [
     "CONDITIONS",
+    "Characterisation",
     "Controller",
     "Frame",
     "Joint",
@@ -76,6 +79,8 @@ __all__ = [
     "Trajectory",
     "UrdfError",
     "__version__",
+    "actuator",
+    "characterise",
     "closed_loop_gains",
     "condition",
     "default_gains",

@@ -1,5 +1,5 @@
-"""Plots of results with matplotlib: the figure-8 like the paper's Figs. 2 and 3, the task error over time, and
-Table I as bars.
+"""Plots of results with matplotlib: the figure-8 like the paper's Figs. 2 and 3, the task error over time,
+Table I as bars, and an actuator's Bode diagram from the bench (:func:`taskspace.characterise`).
 
 Every function returns a ``matplotlib.figure.Figure`` and, given ``path``, also saves it there. Figures are made
 with the object-oriented API (no ``pyplot``), so nothing here selects a backend or opens a window: saving works
@@ -13,9 +13,10 @@ from typing import Iterable, Optional, Sequence, Union
 
 import numpy as np
 
+from .actuator import Characterisation
 from .sim import LAW_GROUPS, LAWS, SimResult, Table
 
-__all__ = ["error_figure", "figure8_figure", "plot_error", "plot_figure8", "table_figure"]
+__all__ = ["bode_figure", "error_figure", "figure8_figure", "plot_error", "plot_figure8", "table_figure"]
 
 _PathLike = Union[str, "os.PathLike[str]"]
 _GROUP_TITLES = ("velocity based", "acceleration based", "torque based (inertia-weighted)")
@@ -160,4 +161,39 @@ def table_figure(table: Table, path: Optional[_PathLike] = None, *, title: Optio
     ax.grid(True, axis="y", linewidth=0.3)
     ax.legend(fontsize="small", title="x: diverged" if any(e["rms_error"] is None for e in entries) else None)
     ax.set_title(title or f"Table I, condition '{table.condition['name']}', seed {table.seed}")
+    return _save(fig, path)
+
+
+def bode_figure(
+    characterisations: Union[Characterisation, Iterable[Characterisation]],
+    path: Optional[_PathLike] = None,
+    *,
+    title: Optional[str] = None,
+):
+    """The Bode diagram of ``τ / τ_cmd`` from the actuator bench: magnitude (dB, with the -3 dB line and each
+    curve's bandwidth marked) over phase (degrees), one curve per measurement."""
+    items = [characterisations] if isinstance(characterisations, Characterisation) else list(characterisations)
+    for c in items:
+        if not isinstance(c, Characterisation):
+            raise TypeError(f"expected Characterisation objects (from taskspace.characterise), got {type(c).__name__}")
+    if not items:
+        raise ValueError("nothing to plot: no measurements given")
+    fig = _figure_class()(figsize=(6.4, 5.6), layout="constrained")
+    magnitude, phase = fig.subplots(2, 1, sharex=True)
+    for k, c in enumerate(items):
+        band = f"{c.bandwidth_hz:.1f} Hz" if c.bandwidth_hz is not None else "no -3 dB crossing"
+        label = f"{c.joint}, {c.load['kind']}: {band}"
+        magnitude.semilogx(c.frequency_hz, 20 * np.log10(c.magnitude), color=f"C{k}", label=label)
+        phase.semilogx(c.frequency_hz, c.phase_deg, color=f"C{k}")
+        if c.bandwidth_hz is not None:
+            magnitude.axvline(c.bandwidth_hz, color=f"C{k}", linewidth=0.6, linestyle=":")
+    magnitude.axhline(-3.0103, color="0.4", linewidth=0.8, linestyle="--")
+    magnitude.set_ylabel("|τ / τ_cmd| (dB)")
+    magnitude.legend(fontsize="small", loc="lower left")
+    phase.set_ylabel("phase (deg)")
+    phase.set_xlabel("frequency (Hz)")
+    for ax in (magnitude, phase):
+        ax.grid(True, which="both", linewidth=0.3)
+    conditions = sorted({c.condition for c in items})
+    fig.suptitle(title or f"Torque loop, condition {', '.join(repr(n) for n in conditions)}")
     return _save(fig, path)

@@ -11,7 +11,13 @@ experimenter tunes a law on a real arm until it is as good as it gets without go
   0.5 m on the default 0.2 m figure-8), so that the optimiser sees a number that follows the run's own limit;
 - **no divergence**: no training run diverges (any seed, any speed);
 - **gain margin**: the same runs with every feedback gain of the law multiplied by :data:`GAIN_MARGIN` (1.5:
-  ``K_p``, ``K_d``, ``K_qd``, ``K_qp``, ``K_N``, ``α``) do not diverge either;
+  ``K_p``, ``K_d``, ``K_qd``, ``K_qp``, ``K_N``, ``α``) do not diverge either. These runs are made only where
+  they can change the result: for the default gains (trial 0, whose feasibility the summary reports) and for
+  every trial that meets the other constraints and scores better than the best feasible trial so far. Every
+  trial that scores better than the final optimum is one of those (the best so far is never better than the
+  final one), so the optimum and the binding constraints are exactly those of checking every trial, at about
+  half the runs; the other trials' ``margin_diverged`` is ``None`` (not measured), and Optuna is told their
+  margin holds;
 - **effort budget**: in every training run, every joint's RMS of the commanded torque above 20 Hz (second-order
   Butterworth high-pass), relative to its effort limit, stays below :data:`EFFORT_BOUND`: the Rust metric
   ``high_frequency_effort`` of every run (``taskspace_sim::metrics::high_frequency_effort``).
@@ -200,20 +206,23 @@ class TrialResult:
     score: float
     #: Diverged training runs (of seeds x speeds).
     diverged: int
-    #: Diverged gain-margin runs.
-    margin_diverged: int
+    #: Diverged gain-margin runs; ``None`` where they were not run (a trial that could not become the optimum,
+    #: see the module documentation).
+    margin_diverged: Optional[int]
     #: The largest ``high_frequency_effort`` of the training runs that did not diverge (``None`` if all did).
     effort: Optional[float]
-    #: Whether every constraint holds.
+    #: Whether every constraint holds (``False`` when the gain margin was not measured).
     feasible: bool
     #: The RMS error (m) of every training run, ``None`` where it diverged: ``{seed: {period: rms}}``.
     rms: dict = field(repr=False)
 
     def violations(self, runs: int, effort_bound: float) -> dict:
         """How much each constraint is broken (0 when it holds): divergence and gain margin as the fraction of
-        the runs that diverged, effort as the excess over the bound relative to the bound."""
+        the runs that diverged (0 where the margin runs were not made), effort as the excess over the bound
+        relative to the bound."""
         effort = math.inf if self.effort is None else max(0.0, self.effort - effort_bound) / effort_bound
-        return {"divergence": self.diverged / runs, "gain_margin": self.margin_diverged / runs, "effort": effort}
+        margin = 0.0 if self.margin_diverged is None else self.margin_diverged / runs
+        return {"divergence": self.diverged / runs, "gain_margin": margin, "effort": effort}
 
     def to_dict(self) -> dict:
         return {
@@ -265,8 +274,9 @@ class TuneResult:
             lv = self.least_violating
             return (
                 f"{self.law}: no trial meets the constraints in {len(self.trials)} trials; least violating is trial "
-                f"{lv.number} {lv.params} (score {mm(lv.score)}, {lv.diverged} diverged, {lv.margin_diverged} "
-                f"diverged at x{self.setup['gain_margin']}, effort {lv.effort}); not returned as tuned"
+                f"{lv.number} {lv.params} (score {mm(lv.score)}, {lv.diverged} diverged, "
+                f"{'not run' if lv.margin_diverged is None else lv.margin_diverged} diverged at "
+                f"x{self.setup['gain_margin']}, effort {lv.effort}); not returned as tuned"
             )
         b = self.best
         binds = ", ".join(f"{k} ({v} better trials broke it)" for k, v in self.binding.items()) or "none"
@@ -381,24 +391,23 @@ def _run_trial(
     seeds: Sequence[int],
     periods: Sequence[float],
     trajectory: Optional[Mapping[str, Any]],
-    gain_margin: Optional[float],
+    kind: str,
+    factor: float,
     executor,
     max_workers: Optional[int],
 ) -> list:
-    """The records of the runs of one set of gains: every seed x period, and again at ``gain_margin`` x gains."""
+    """The records of the runs of one set of gains scaled by ``factor`` (see :func:`scaled_gains`), every seed x
+    period, labelled ``kind`` (``"nominal"`` or ``"margin"``)."""
     from .sweeps import sweep
 
-    sets = [("nominal", gains)]
-    if gain_margin is not None:
-        sets.append(("margin", scaled_gains(gains, gain_margin)))
+    scaled = scaled_gains(gains, factor)
     configs, keys = [], []
-    for kind, g in sets:
-        for seed in seeds:
-            for period in periods:
-                configs.append(
-                    experiment_config(law, robot=robot, condition=condition, period=period, trajectory=trajectory, gains=g, seed=seed)
-                )
-                keys.append((kind, seed, period))
+    for seed in seeds:
+        for period in periods:
+            configs.append(
+                experiment_config(law, robot=robot, condition=condition, period=period, trajectory=trajectory, gains=scaled, seed=seed)
+            )
+            keys.append((kind, seed, period))
     records = sweep(configs, executor, robot=robot, max_workers=max_workers, dataframe=False)
     return [
         {
@@ -420,7 +429,8 @@ def _evaluate(number: int, params: dict, gains: dict, runs: list, seeds, periods
         rms[r["seed"]][r["period"]] = None if r["diverged_at"] is not None else r["rms_error"]
     per_seed = [statistics.fmean(diverged_as if rms[s][p] is None else rms[s][p] for p in periods) for s in seeds]
     diverged = sum(r["diverged_at"] is not None for r in nominal)
-    margin = sum(r["diverged_at"] is not None for r in runs if r["kind"] == "margin")
+    margin_runs = [r for r in runs if r["kind"] == "margin"]
+    margin = sum(r["diverged_at"] is not None for r in margin_runs) if margin_runs else None
     efforts = [r["high_frequency_effort"] for r in nominal if r["diverged_at"] is None and r["high_frequency_effort"] is not None]
     effort = max(efforts) if efforts else None
     feasible = diverged == 0 and margin == 0 and effort is not None and effort <= effort_bound
@@ -549,10 +559,16 @@ def tune(
                 )
             runs = stored["runs"]
         else:
-            runs = _run_trial(name, gains, seeds=train, gain_margin=gain_margin, **run)
-            if store is not None:
-                store.append({"number": number, "params": params, "runs": runs})
+            runs = _run_trial(name, gains, seeds=train, kind="nominal", factor=1.0, **run)
         result = _evaluate(number, params, gains, runs, train, periods, effort_bound, diverged_as)
+        # The gain-margin runs, where they can change the result (module documentation).
+        nominal_ok = result.diverged == 0 and result.effort is not None and result.effort <= effort_bound
+        wanted = number == 0 or (nominal_ok and (best is None or result.score < best.score))
+        if wanted and result.margin_diverged is None:
+            runs = runs + _run_trial(name, gains, seeds=train, kind="margin", factor=gain_margin, **run)
+            result = _evaluate(number, params, gains, runs, train, periods, effort_bound, diverged_as)
+        if store is not None and stored is None:
+            store.append({"number": number, "params": params, "runs": runs})
         results.append(result)
         v = result.violations(n_runs, effort_bound)
         for key, value in v.items():
@@ -583,7 +599,7 @@ def tune(
             elif pos >= 0.98:
                 on_edge[p.name] = "upper"
     # Held-out: the default gains always, the tuned gains when there are any (no gain-margin runs).
-    held_run = dict(run, gain_margin=None)
+    held_run = dict(run, kind="nominal", factor=1.0)
     heldout_default = _heldout(_run_trial(name, default.gains, seeds=held, **held_run), held, periods, diverged_as)
     heldout = None if best is None else _heldout(_run_trial(name, best.gains, seeds=held, **held_run), held, periods, diverged_as)
     return TuneResult(

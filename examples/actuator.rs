@@ -91,7 +91,7 @@ fn run(args: &Args) -> Result<(), String> {
     let mut all: Vec<(String, Characterisation)> = Vec::new();
     for &i in &joints {
         let measure = |load| characterise(&robot.model, &condition.plant, &robot.rest, i, load, &bench).map_err(|e| e.to_string());
-        let blocked = measure(Load::Blocked)?;
+        let blocked = measure(Load::Blocked {})?;
         let moving = measure(Load::Inertia { inertia: None })?;
         let driven = match args.speed {
             Some(s) => Some(measure(Load::Driven { speed: s * robot.model.joints()[i].limits.velocity })?),

@@ -148,7 +148,7 @@ fn condition(args: &Args) -> Result<Condition, Box<dyn std::error::Error>> {
         c.plant.valve_time_constant = lag;
     }
     if let Some(magnitude) = args.model_error {
-        c.controller_model = if magnitude == 0.0 { ControllerModel::Exact } else { ControllerModel::Perturbed { magnitude } };
+        c.controller_model = if magnitude == 0.0 { ControllerModel::Exact {} } else { ControllerModel::Perturbed { magnitude } };
     }
     if let Some(s) = args.q_noise {
         c.sensors.q_noise_std = s;

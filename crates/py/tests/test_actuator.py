@@ -75,6 +75,7 @@ def test_bode_figure(tmp_path):
         ({"joint": "elbow"}, "no movable joint named 'elbow'"),
         ({"joint": 0, "load": "stuck"}, "unknown load 'stuck'"),
         ({"joint": 0, "load": {"kind": "driven", "sped": 1.0}}, "load"),
+        ({"joint": 0, "load": {"kind": "blocked", "speed": 1.0}}, "load.speed: unknown field"),
         ({"joint": 0, "bench": {"end_hz": 5000.0}}, "chirp needs"),
         ({"joint": 0, "bench": {"durationn": 1.0}}, "bench.durationn"),
         ({"joint": 0, "q": [0.0] * 6}, "posture"),

@@ -29,8 +29,9 @@ use crate::plant::PlantConfig;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Load {
-    /// The joint cannot move (`q̇ = 0`).
-    Blocked,
+    /// The joint cannot move (`q̇ = 0`); `{"kind": "blocked"}` (a struct variant without fields, so that a
+    /// misspelt field next to the kind is refused).
+    Blocked {},
     /// A free inertia (kg m²); `None` takes the arm's `M(q)_ii` at the posture.
     Inertia {
         /// The inertia, or `None` for the arm's.
@@ -129,7 +130,7 @@ pub fn characterise(model: &Model, plant: &PlantConfig, q: &[f64], joint: usize,
             let mut data = Data::new(model);
             crba(model, &mut data, q)?[(joint, joint)]
         }
-        Load::Blocked | Load::Driven { .. } => 0.0,
+        Load::Blocked {} | Load::Driven { .. } => 0.0,
     };
     let mut duration = bench.duration;
     let mut start = q.to_vec();
@@ -284,7 +285,7 @@ impl Bench<'_> {
             q0.copy_from_slice(&q);
             v0.copy_from_slice(&v);
             match self.load {
-                Load::Blocked => {}
+                Load::Blocked {} => {}
                 Load::Inertia { .. } => {
                     // The step's mean torque, as the native plant's RK4 stages receive it: the actuator's
                     // prediction over the step (the hydraulic servo's impulse, the valve's lag), τ_0 + ρ h / 2.
@@ -328,7 +329,7 @@ mod tests {
     fn the_bench_measures_the_first_order_valve_at_its_analytic_bandwidth() {
         // |1 / (1 + j ω T_v)| = 1/√2 at f = 1 / (2π T_v) = 31.8 Hz for the 5 ms valve.
         let robot = Robot::default_arm();
-        let c = characterise(&robot.model, &PlantConfig::default(), &robot.rest, 3, Load::Blocked, &BenchConfig::default()).unwrap();
+        let c = characterise(&robot.model, &PlantConfig::default(), &robot.rest, 3, Load::Blocked {}, &BenchConfig::default()).unwrap();
         let expected = 1.0 / (2.0 * std::f64::consts::PI * 0.005);
         let measured = c.bandwidth_hz.unwrap();
         assert!((measured / expected - 1.0).abs() < 0.03, "{measured} Hz vs {expected} Hz");
@@ -351,7 +352,7 @@ mod tests {
             assert!((design.bandwidth_hz / config.torque_bandwidth_hz - 1.0).abs() < 1e-3, "{design:?}");
             let plant = PlantConfig { actuator: ActuatorConfig::Hydraulic(config.clone()), ..hydraulic() };
             for joint in joints {
-                let c = characterise(&robot.model, &plant, &robot.rest, joint, Load::Blocked, &BenchConfig::default()).unwrap();
+                let c = characterise(&robot.model, &plant, &robot.rest, joint, Load::Blocked {}, &BenchConfig::default()).unwrap();
                 let measured = c.bandwidth_hz.expect("a bandwidth");
                 let name = &c.joint;
                 assert!((measured / config.torque_bandwidth_hz - 1.0).abs() < 0.1, "{name}: {measured} Hz, design {design:?}");
@@ -370,7 +371,7 @@ mod tests {
         };
         let bench = BenchConfig { amplitude: 0.2, start_hz: 1.0, end_hz: 100.0, ..BenchConfig::default() };
         for joint in [0, 3, 6] {
-            let blocked = characterise(&robot.model, &hydraulic(), &robot.rest, joint, Load::Blocked, &bench).unwrap();
+            let blocked = characterise(&robot.model, &hydraulic(), &robot.rest, joint, Load::Blocked {}, &bench).unwrap();
             // A slow (1 Hz) command is followed within 2 % in magnitude and 5 degrees in phase.
             assert!((blocked.magnitude[0] - 1.0).abs() < 0.02, "joint {joint}: |G(1 Hz)| = {}", blocked.magnitude[0]);
             assert!(blocked.phase_deg[0].abs() < 5.0, "joint {joint}: phase {}", blocked.phase_deg[0]);
@@ -400,9 +401,9 @@ mod tests {
         let robot = Robot::default_arm();
         let plant = hydraulic();
         let run = |joint, load, bench: BenchConfig| characterise(&robot.model, &plant, &robot.rest, joint, load, &bench);
-        assert!(run(7, Load::Blocked, BenchConfig::default()).unwrap_err().to_string().contains("joint index 7"));
-        assert!(run(0, Load::Blocked, BenchConfig { end_hz: 900.0, ..BenchConfig::default() }).is_err());
+        assert!(run(7, Load::Blocked {}, BenchConfig::default()).unwrap_err().to_string().contains("joint index 7"));
+        assert!(run(0, Load::Blocked {}, BenchConfig { end_hz: 900.0, ..BenchConfig::default() }).is_err());
         assert!(run(0, Load::Inertia { inertia: Some(-1.0) }, BenchConfig::default()).is_err());
-        assert!(run(0, Load::Blocked, BenchConfig { amplitude: 0.0, ..BenchConfig::default() }).is_err());
+        assert!(run(0, Load::Blocked {}, BenchConfig { amplitude: 0.0, ..BenchConfig::default() }).is_err());
     }
 }

@@ -38,8 +38,9 @@ use crate::sensor::SensorConfig;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum ControllerModel {
-    /// The plant's own model.
-    Exact,
+    /// The plant's own model (a struct variant without fields, `{"kind": "exact"}`, so that a misspelt field
+    /// next to the kind is refused: serde ignores the other fields of a unit variant).
+    Exact {},
     /// The plant's model with every body perturbed by up to `magnitude` (see [`crate::perturb_model`]), drawn
     /// from the run's seed.
     Perturbed {
@@ -127,7 +128,7 @@ impl Condition {
                 torque_limit_scale: 1.0,
                 joint_limits: JointLimitMode::Spring { stiffness: 500.0, damping: 5.0 },
             },
-            controller_model: ControllerModel::Exact,
+            controller_model: ControllerModel::Exact {},
             sensors: SensorConfig::default(),
             engine: Engine::Native,
             obstacle: None,

@@ -93,6 +93,20 @@ mod tests {
     }
 
     #[test]
+    fn a_field_next_to_a_kind_without_fields_is_unknown() {
+        // serde ignores the other fields of a unit variant; the kinds without fields are empty struct variants.
+        let mut condition = serde_json::to_value(Condition::ideal()).unwrap();
+        condition["controller_model"] = serde_json::json!({"kind": "exact", "magnitude": 0.1});
+        let err = from_value::<Condition>("condition", condition).unwrap_err().to_string();
+        assert!(err.contains("condition.controller_model.magnitude: unknown field"), "{err}");
+        let err = from_json::<crate::Load>("load", r#"{"kind": "blocked", "speed": 1.0}"#).unwrap_err().to_string();
+        assert!(err.contains("load.speed: unknown field"), "{err}");
+        let err = from_json::<crate::ActuatorConfig>("actuator", r#"{"kind": "valve", "bulk_modulus": 1e9}"#).unwrap_err().to_string();
+        assert!(err.contains("actuator.bulk_modulus: unknown field"), "{err}");
+        assert_eq!(from_json::<crate::Load>("load", r#"{"kind": "blocked"}"#).unwrap(), crate::Load::Blocked {});
+    }
+
+    #[test]
     fn type_errors_name_the_path_and_not_a_json_position() {
         let text = r#"{"rate_hz": "fast"}"#;
         let err = from_json::<PlantConfig>("condition.plant", text).unwrap_err().to_string();

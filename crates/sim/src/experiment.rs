@@ -295,7 +295,7 @@ pub fn build_plant(robot: &Robot, condition: &Condition, axes: &nalgebra::Matrix
 /// The controller's model under the condition (for a run with `seed`).
 pub fn controller_model(truth: &Model, spec: &ControllerModel, seed: u64) -> Result<Model, SimError> {
     match spec {
-        ControllerModel::Exact => Ok(truth.clone()),
+        ControllerModel::Exact {} => Ok(truth.clone()),
         ControllerModel::Perturbed { magnitude } => perturb_model(truth, *magnitude, seed),
         ControllerModel::Identified { estimator, identification } => {
             crate::identification::identified_model(truth, *estimator, identification)

@@ -19,9 +19,10 @@
 //!   [`crate::HydraulicConfig::default`] on every joint (100 Hz spool, 20.7 MPa supply, 689 MPa effective bulk
 //!   modulus, pistons sized from the URDF effort limits, a 2 kHz local torque servo whose design with the
 //!   spool gives the blocked joint 30 Hz, full load-velocity compensation), the URDF friction, the controller
-//!   model `identified-consistent` identifies, control at 500 Hz, and realistic sensing: a 16-bit ADC over each joint range (27-46 µrad on the default
-//!   arm) after 1e-4 rad of noise, the velocity by differences of the measured angle through a 50 Hz
-//!   first-order low-pass (no velocity sensor), and one control period of computation and transport delay.
+//!   model `identified-consistent` identifies, control at 500 Hz, and realistic sensing: a 16-bit ADC over
+//!   each joint range (27-46 µrad on the default arm) after 1e-4 rad of noise, the velocity by differences of
+//!   the measured angle through a 50 Hz first-order low-pass (no velocity sensor), and one control period of
+//!   computation and transport delay.
 //!
 //! Every number is a field with the value written below, and each can be overridden (CLI flags, Python
 //! keyword arguments, or the JSON of a saved result).

@@ -14,9 +14,11 @@ fn config(robot: &Robot, law: Law, condition: Condition) -> ExperimentConfig {
 
 #[test]
 fn with_a_very_fast_servo_the_hydraulic_plant_is_the_ideal_torque_plant() {
-    // Spool at 15 kHz, a 3 kHz torque loop sampled at 40 kHz, a stiff oil column, no leakage: the figure-8
-    // errors of the ideal plant (at the same plant rate) within 1 %. The spool and the loop settle within a
-    // few plant steps, so the substeps resolve them for the torque predicted inside each step.
+    // Spool at 15 kHz, a 3 kHz PI torque loop sampled at 40 kHz, a stiff oil column, no leakage: the figure-8
+    // errors of the ideal plant (at the same plant rate) within 1 % (measured 0.2 % and 0.04 %). The spool
+    // and the loop settle within a few plant steps, so the substeps resolve them for the torque predicted
+    // inside each step. The integral matters: the default P servo keeps a steady error of the load flow that
+    // the compensation misses, and law 1 then errs 3.9 % more than on the ideal plant.
     let robot = Robot::default_arm();
     let rate = 40_000.0;
     let mut ideal = Condition::ideal();
@@ -26,6 +28,7 @@ fn with_a_very_fast_servo_the_hydraulic_plant_is_the_ideal_torque_plant() {
         spool_frequency_hz: 15_000.0,
         servo_rate_hz: rate,
         torque_bandwidth_hz: 3000.0,
+        integral_ratio: 0.1,
         bulk_modulus: 1e11,
         leakage_fraction: 0.0,
         flow_margin: 4.0,

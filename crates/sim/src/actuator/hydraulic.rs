@@ -43,8 +43,15 @@
 //! the model's step overshoot and peak magnitude. The servo schedules its gains on the joint position,
 //! `K_p(q) = g / K_h(q)`, `K_i(q) = g_i / K_h(q)`, so the blocked loop has its design bandwidth at every posture
 //! (without the scheduling, the oil column's stiffer ends would raise it: near `f_b` the bandwidth grows about
-//! as the loop gain squared). Default: `f_b = 30` Hz with the 100 Hz spool at 2 kHz, the zero at `0.3 f_b` and
-//! `b = 0.5`: `g = 0.92 · 2π f_b`, 0 % overshoot, no peaking, a gain margin of 3.7. The earlier rule, `g = 2π f_b`
+//! as the loop gain squared). Default: `f_b = 30` Hz with the 100 Hz spool at 2 kHz and a P servo
+//! (`integral_ratio` 0): `g = 0.64 · 2π f_b`, no overshoot, no peaking, a gain margin of 6.1, and a steady
+//! error of 1.4-2.5 % of a slow command on the default arm (the leakage, which only an integral removes).
+//! Why not a PI by default: its zero must sit low to keep overshoot down, and there it peaks where the arm
+//! moves (zero at `0.05 f_b`: 6.7 % overshoot and 7 % peaking near 1.5 Hz, 2.3 % gain at 1 Hz); with a
+//! setpoint weight `b < 1` the command response's gain tends to `b` above the zero, so a design bandwidth can
+//! be out of reach (`b = 0.5` with the zero at `0.3 f_b` reaches 30 Hz only on the spool's resonance and not
+//! 20 Hz), and on the iiwa, whose wrist pistons are large for their links, that servo let law 1 err 21 mm on a
+//! 5 cm figure-8 where the P servo errs 0.17 mm. The earlier rule, `g = 2π f_b`
 //! from a first-order model without the spool and a textbook PI with its zero at `0.2 f_b`, measured 64-69 Hz
 //! with 21-24 % overshoot for a "30 Hz" design; the same model reproduces that (`crates/sim/README.md`). The
 //! velocity feedforward `k_v D q̇ / K_q(p)` (the valve opening that passes the load flow `D q̇` at the present
@@ -131,16 +138,17 @@ pub struct HydraulicConfig {
     /// so the two presets differ in the actuator's structure, not in its bandwidth. It leaves the 100 Hz spool
     /// 3.3x above the loop.
     pub torque_bandwidth_hz: f64,
-    /// The PI zero as a fraction of `f_b` (`g_i = integral_ratio 2π f_b g`), default 0.3 (at 9 Hz: the
-    /// integral removes the steady error of the leakage, about 2 % of the torque with a P servo, and of any flow
-    /// the compensation misses); 0 is a P servo. With `setpoint_weight` 0.5 the default design has no overshoot
-    /// and no peaking; with the weight at 1, a PI zero at 0.1 gives 12 % overshoot and 14 % peaking at 6 Hz
-    /// (the design states them, [`HydraulicConfig::servo_design`]).
+    /// The PI zero as a fraction of `f_b` (`g_i = integral_ratio 2π f_b g`), default 0: a P servo (with
+    /// `setpoint_weight` 1), no overshoot, and a steady error of about 2 % of the torque from the leakage. An
+    /// integral removes that error and the part of the load flow the compensation misses, at the price of
+    /// overshoot and peaking near the zero: 6.7 % and 7 % with the zero at 0.05, 12 % and 14 % at 0.1 (the
+    /// design states them, [`HydraulicConfig::servo_design`]).
     pub integral_ratio: f64,
     /// Setpoint weight `b` of the two-degree-of-freedom PI, `u = K_p (b c - τ_m) + K_i ∫ (c - τ_m)` (Åström and
-    /// Hägglund, "PID Controllers", 1995, §4.4), in `[0, 1]`, default 0.5: the feedback is the PI's, and the
-    /// command meets only half the proportional gain, which takes the PI zero's overshoot and peaking out of
-    /// the command response. 1 is the textbook PI on the error.
+    /// Hägglund, "PID Controllers", 1995, §4.4), in `[0, 1]`, default 1 (the textbook PI on the error). Below 1
+    /// the command meets only `b` of the proportional gain, which takes the PI zero's overshoot out of the
+    /// command response but slows it: its gain tends to `b` above the zero, and the design refuses a
+    /// bandwidth it cannot reach (module documentation).
     pub setpoint_weight: f64,
     /// Gain `k_v` of the load-velocity compensation, default 1 (full compensation, as Boaventura and Focchi); 0
     /// removes it.
@@ -169,8 +177,8 @@ impl Default for HydraulicConfig {
             current_limit: 1.0,
             servo_rate_hz: 2000.0,
             torque_bandwidth_hz: 30.0,
-            integral_ratio: 0.3,
-            setpoint_weight: 0.5,
+            integral_ratio: 0.0,
+            setpoint_weight: 1.0,
             velocity_compensation: 1.0,
             substeps: 2,
         }
@@ -210,6 +218,13 @@ impl HydraulicConfig {
         positive("torque_bandwidth_hz", self.torque_bandwidth_hz)?;
         field("integral_ratio", self.integral_ratio, self.integral_ratio >= 0.0, "finite and >= 0")?;
         field("setpoint_weight", self.setpoint_weight, (0.0..=1.0).contains(&self.setpoint_weight), "in [0, 1]")?;
+        if self.integral_ratio == 0.0 && self.setpoint_weight != 1.0 {
+            return Err(SimError::InvalidConfig(format!(
+                "plant.actuator.setpoint_weight must be 1 with a P servo (integral_ratio 0), got {}: without the \
+                 integral the torque settles at setpoint_weight times the command",
+                self.setpoint_weight
+            )));
+        }
         field("velocity_compensation", self.velocity_compensation, self.velocity_compensation >= 0.0, "finite and >= 0")?;
         if self.substeps == 0 {
             return Err(SimError::InvalidConfig("plant.actuator.substeps must be at least 1, got 0".into()));
@@ -327,8 +342,8 @@ impl HydraulicConfig {
         let beyond = || {
             SimError::InvalidConfig(format!(
                 "plant.actuator.torque_bandwidth_hz {fb} Hz is beyond what the {} Hz spool and the {} Hz servo reach with \
-                 a stable torque loop",
-                self.spool_frequency_hz, self.servo_rate_hz
+                 a stable torque loop (setpoint_weight {}: below 1 the command response tends to that gain above the PI zero)",
+                self.spool_frequency_hz, self.servo_rate_hz, self.setpoint_weight
             ))
         };
         if !(fb < 0.5 * self.servo_rate_hz) {
@@ -978,7 +993,8 @@ mod tests {
 
     #[test]
     fn the_supply_delivers_at_least_the_mechanical_work() {
-        // The default arm under gravity compensation plus large, fast torque swings for 2 s.
+        // The default arm under gravity compensation plus a 2 N m bias (so that the arm does net work: 8.4 J
+        // measured, 0.17 J without it) and large, fast torque swings for 2 s.
         let robot = crate::Robot::default_arm();
         let config = PlantConfig { friction_scale: 0.0, ..plant_config(HydraulicConfig::default()) };
         let mut plant = NativePlant::new(robot.model.clone(), config).unwrap();
@@ -992,7 +1008,7 @@ mod tests {
             let t = k as f64 * h;
             let g = taskspace_dynamics::gravity(&robot.model, &mut data, plant.q()).unwrap();
             for i in 0..7 {
-                command[i] = g[i] + 8.0 * (2.0 * std::f64::consts::PI * (1.0 + i as f64) * t).sin();
+                command[i] = g[i] + 2.0 + 8.0 * (2.0 * std::f64::consts::PI * (1.0 + i as f64) * t).sin();
             }
             let (q0, tau) = (plant.q().to_vec(), plant.applied_torque().to_vec());
             plant.advance(&command, h).unwrap();
@@ -1021,6 +1037,7 @@ mod tests {
         expect(plant_config(HydraulicConfig { substeps: 0, ..h() }), "plant.actuator.substeps");
         expect(plant_config(HydraulicConfig { torque_bandwidth_hz: 500.0, ..h() }), "torque_bandwidth_hz 500 Hz is beyond what the 100 Hz spool");
         expect(plant_config(HydraulicConfig { setpoint_weight: 1.5, ..h() }), "plant.actuator.setpoint_weight");
+        expect(plant_config(HydraulicConfig { integral_ratio: 0.0, setpoint_weight: 0.5, ..h() }), "setpoint_weight must be 1 with a P servo");
         expect(plant_config(HydraulicConfig { spool_dead_band: 0.5, ..h() }), "plant.actuator.spool_dead_band");
         expect(PlantConfig { valve_time_constant: 0.005, ..plant_config(h()) }, "valve_time_constant must be 0");
         expect(PlantConfig { torque_limit_scale: f64::INFINITY, ..plant_config(h()) }, "joint 'j' is sized from its effort limit");
@@ -1034,13 +1051,15 @@ mod tests {
 
     #[test]
     fn the_servo_design_places_the_bandwidth_with_the_spool_and_states_the_overshoot() {
-        // The default two-degree-of-freedom PI: 30 Hz with 0.92 of the first-order rule's loop gain, no
-        // overshoot, no peaking. The textbook PI (b = 1) with its zero at 0.1 f_b: 12 % overshoot, 14 % peaking.
+        // The default P servo: 30 Hz with 0.64 of the first-order rule's loop gain, no overshoot, no peaking.
+        // A PI with its zero at 0.05 f_b: 6.7 % overshoot, 7 % peaking; at 0.1 f_b: 12 % and 14 %.
         let d = HydraulicConfig::default().servo_design().unwrap();
         let wb = 2.0 * std::f64::consts::PI * 30.0;
-        assert!((d.bandwidth_hz - 30.0).abs() < 0.03 && (0.88..0.96).contains(&(d.loop_gain / wb)), "{d:?}");
-        assert!((d.integral_gain / (0.3 * wb * d.loop_gain) - 1.0).abs() < 1e-12, "{d:?}");
-        assert!(d.overshoot < 0.005 && d.peak_magnitude < 1.001, "{d:?}");
+        assert!((d.bandwidth_hz - 30.0).abs() < 0.03 && (0.63..0.65).contains(&(d.loop_gain / wb)), "{d:?}");
+        assert!(d.integral_gain == 0.0 && d.overshoot < 1e-3 && d.peak_magnitude < 1.0 + 1e-6, "{d:?}");
+        let low = HydraulicConfig { integral_ratio: 0.05, ..HydraulicConfig::default() }.servo_design().unwrap();
+        assert!((low.integral_gain / (0.05 * wb * low.loop_gain) - 1.0).abs() < 1e-12, "{low:?}");
+        assert!((low.overshoot - 0.067).abs() < 0.003 && (low.peak_magnitude - 1.069).abs() < 0.003, "{low:?}");
         let pi = HydraulicConfig { integral_ratio: 0.1, setpoint_weight: 1.0, ..HydraulicConfig::default() };
         let pi = pi.servo_design().unwrap();
         assert!((pi.bandwidth_hz - 30.0).abs() < 0.03 && (pi.overshoot - 0.124).abs() < 0.005, "{pi:?}");
@@ -1051,6 +1070,20 @@ mod tests {
         let gains = (wb, 0.2 * wb * wb);
         assert!(old.response(gains, 1.0, 60.0).norm() > std::f64::consts::FRAC_1_SQRT_2 && old.stable(gains));
         assert!((old.overshoot(gains, 1.0, 1.0) - 0.24).abs() < 0.01);
+        // Other design bandwidths are reached too (the same for a PI); a setpoint weight of 0.5 with the zero at 0.3 f_b reaches
+        // 30 Hz only on the spool's resonance, and 20 Hz not at all (its command response tends to 0.56 at f_b).
+        for fb in [5.0, 10.0, 20.0, 45.0] {
+            let d = HydraulicConfig { torque_bandwidth_hz: fb, ..HydraulicConfig::default() }.servo_design().unwrap();
+            assert!((d.bandwidth_hz / fb - 1.0).abs() < 1e-3, "{fb} Hz: {d:?}");
+        }
+        for fb in [5.0, 20.0] {
+            let d = HydraulicConfig { torque_bandwidth_hz: fb, integral_ratio: 0.1, ..HydraulicConfig::default() }.servo_design().unwrap();
+            assert!((d.bandwidth_hz / fb - 1.0).abs() < 1e-3, "{fb} Hz: {d:?}");
+        }
+        let weighted = |fb| HydraulicConfig { torque_bandwidth_hz: fb, integral_ratio: 0.3, setpoint_weight: 0.5, ..HydraulicConfig::default() };
+        assert!(weighted(30.0).servo_design().is_ok());
+        let err = weighted(20.0).servo_design().unwrap_err().to_string();
+        assert!(err.contains("torque_bandwidth_hz 20 Hz is beyond") && err.contains("setpoint_weight 0.5"), "{err}");
     }
 
     #[test]

@@ -28,9 +28,13 @@ def test_the_first_order_valve_has_the_bandwidth_of_its_time_constant():
 
 
 def test_the_ideal_source_delivers_the_command():
+    # Unit magnitude at every frequency; the phase is the bench's timing alone, half a plant step h (the
+    # command is timed at the middle of the step it is held over, the torque at its end): 180 f h degrees.
     c = ts.characterise(0, "blocked", condition="ideal")
+    h = 1 / ts.condition("ideal")["plant"]["rate_hz"]
     assert c.bandwidth_hz is None
-    assert np.max(np.abs(c.magnitude - 1)) < 1e-6 and np.max(np.abs(c.phase_deg)) < 1e-3
+    assert np.max(np.abs(c.magnitude - 1)) < 1e-9
+    assert np.max(np.abs(np.abs(c.phase_deg) - 180 * c.frequency_hz * h)) < 1e-6
 
 
 @pytest.mark.parametrize("robot", [None, "panda"])

@@ -103,8 +103,10 @@ def test_the_same_seed_gives_the_same_result_and_an_interrupted_job_resumes_wher
     real = sweeps.sweep
     monkeypatch.setattr(sweeps, "sweep", lambda *a, **k: calls.append(1) or real(*a, **k))
     resumed = tuned("dyn2", trials=4, journal=journal)
-    # two trials replayed from the journal, two run, and the two held-out evaluations
-    assert len(calls) == 2 + 2
+    # two trials replayed from the journal, two run (with their gain-margin runs where those are made), and
+    # the two held-out evaluations
+    margins = sum(t.margin_diverged is not None for t in reference.trials[2:])
+    assert len(calls) == 2 + margins + 2
     assert [t.params for t in resumed.trials] == [t.params for t in reference.trials]
     assert [t.score for t in resumed.trials] == [t.score for t in reference.trials]
     assert resumed.gains == reference.gains

@@ -4,8 +4,7 @@
 //!
 //! Second study: the plant with the electro-hydraulic servo of the `sarcos` preset (RK4 for the arm with the
 //! servo's predicted torque in its stages, exact spool and ROS2 pressures after each step), the arm held
-//! against gravity from its rest posture and driven open loop by 10 % of each joint's effort at 3 Hz for 0.5 s
-//! (the wrists run into their upper limits at about 0.19 s and then flow-limited at the valves' full opening);
+//! against gravity from its rest posture and driven open loop by 10 % of each joint's effort at 3 Hz for 0.5 s;
 //! every plant rate and pressure substep count against the same plant at 64 kHz with 4 substeps: the
 //! joint-position and delivered-torque errors at 0.1 s (before any limit) and at 0.5 s. The servo samples at
 //! its 2 kHz in every run, so only the integration differs. The same drive of the first-order valve plant

@@ -14,10 +14,10 @@ experimenter tunes a law on a real arm until it is as good as it gets without go
   ``K_p``, ``K_d``, ``K_qd``, ``K_qp``, ``K_N``, ``α``) do not diverge either. These runs are made only where
   they can change the result: for the default gains (trial 0, whose feasibility the summary reports) and for
   every trial that meets the other constraints and scores better than the best feasible trial so far. Every
-  trial that scores better than the final optimum is one of those (the best so far is never better than the
-  final one), so the optimum and the binding constraints are exactly those of checking every trial, at about
-  half the runs; the other trials' ``margin_diverged`` is ``None`` (not measured), and Optuna is told their
-  margin holds;
+  trial that scores better than the final optimum and meets the other constraints is one of those (the best
+  so far is never better than the final one), so the optimum is exactly that of checking every trial, at about
+  half the runs; the other trials' ``margin_diverged`` is ``None`` (not measured), Optuna is told their margin
+  holds, and the binding constraints (below) count a better trial's gain margin only where it met the others;
 - **effort budget**: in every training run, every joint's RMS of the commanded torque above 20 Hz (second-order
   Butterworth high-pass), relative to its effort limit, stays below :data:`EFFORT_BOUND`: the Rust metric
   ``high_frequency_effort`` of every run (``taskspace_sim::metrics::high_frequency_effort``).

@@ -170,7 +170,7 @@ def _hsu_hardest(study: dict) -> Claim:
         scores = law_scores(study["tables"][name])
         order = ranking(scores)
         ranks[name] = order.index("hsu") + 1
-        parts.append(f"`{name}`: Hsu's law scores {_mm(scores['hsu'])}, rank {ranks[name]} of 8; the worst is {_name(order[-1])} with {_mm(scores[order[-1]])}")
+        parts.append(f"`{name}`: Hsu's law scores {_mm(scores['hsu'])}, rank {ranks[name]} of 8; the worst is {_name(order[-1])} ({_mm(scores[order[-1]])})")
     worst = [n for n, r in ranks.items() if r == 8]
     if len(worst) == len(ranks):
         verdict = "reproduced"

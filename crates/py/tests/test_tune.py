@@ -151,6 +151,14 @@ def test_when_no_trial_meets_the_constraints_it_says_so_and_returns_no_gains():
     assert r.to_dict()["gains"] is None
 
 
+def test_a_posture_given_in_the_base_gains_is_kept():
+    # The tuner used to overwrite q_rest with the robot's rest posture, whatever the base gains said.
+    q_rest = [0.1, -0.4, 0.0, 1.5, 0.0, 0.1, 0.0]
+    r = tuned("acc2", trials=2, base_gains=dict(ts.default_gains(), q_rest=q_rest))
+    assert r.setup["base_gains"]["q_rest"] == q_rest and r.default.gains["q_rest"] == q_rest
+    assert r.gains is None or r.gains["q_rest"] == q_rest
+
+
 def test_the_summary_says_when_the_default_gains_break_a_constraint(acc1):
     # Law 4 from K_p = 10^4: its default trial chatters far over the effort budget and diverges at 1.5 x the
     # gains (and on the held-out seed); a feasible trial is tuned all the same.

@@ -508,7 +508,6 @@ def tune(
     robot = _robot_arg("tune", robot)
     cond = _condition(condition, {})
     base = dict(base_gains) if base_gains is not None else default_gains(robot)
-    base["q_rest"] = [float(x) for x in robot.rest]
     # Checks the condition, the trajectory and the base gains for this robot (raises before any run).
     for p in periods:
         checked = experiment_config(name, robot=robot, condition=cond, period=p, trajectory=trajectory, gains=base, seed=train[0])

@@ -1,7 +1,7 @@
 //! Inertial parameter identification from simulated noisy data: the paper's Section IV
 //! (`shared/notes/identification.md`).
 //!
-//! The pipeline of [`identify`], deterministic given the seed (nothing is cached):
+//! The pipeline of [`identify`], deterministic given the seed ([`identified_model`] caches its result, [`cache`]):
 //!
 //! | stage | module | what |
 //! |---|---|---|
@@ -17,6 +17,7 @@
 //! then `n` viscous and `n` Coulomb friction coefficients. Models built from it keep the truth's kinematics;
 //! the identified friction is reported, not put into the model (the controllers use none).
 
+pub mod cache;
 pub mod consistent;
 pub mod data;
 pub mod evaluation;
@@ -173,9 +174,11 @@ pub fn identify(truth: &Model, config: &IdentificationConfig) -> Result<Identifi
     })
 }
 
-/// The controller model of the `identified` conditions: the estimate of `estimator` from [`identify`].
+/// The controller model of the `identified` conditions: the estimate of `estimator` from [`identify`], identified
+/// once per (configuration, robot) and then taken from the cache ([`cache`]: in memory, and on disk with
+/// `TASKSPACE_IDENTIFICATION_CACHE=DIR`).
 pub fn identified_model(truth: &Model, estimator: Estimator, config: &IdentificationConfig) -> Result<Model, SimError> {
-    Ok(identify(truth, config)?.estimate(estimator).model.clone())
+    cache::cached_identified_model(truth, estimator, config)
 }
 
 #[cfg(test)]

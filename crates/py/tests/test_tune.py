@@ -247,7 +247,7 @@ def test_figure8_runs_with_a_gains_file_and_refuses_a_wrong_one(acc1, examples, 
 
 def test_the_bundled_gains_reproduce_their_heldout_results_in_python_and_rust(examples, tmp_path):
     name = "bundled:sarcos-hydraulic"
-    assert gains_file.BUNDLED_GAINS == ("sarcos-hydraulic",)
+    assert gains_file.BUNDLED_GAINS == ("sarcos-hydraulic", "sarcos-identified-consistent", "panda-hydraulic", "iiwa-hydraulic")
     content = gains_file.read_gains_file(name, ts.Robot.default_arm())
     # tuned under the preset as it is today (every field written out as Rust reads it)
     assert json.loads(ts._native.normalize_condition(json.dumps(content["condition"]))) == ts.condition("hydraulic")
@@ -271,6 +271,24 @@ def test_the_bundled_gains_reproduce_their_heldout_results_in_python_and_rust(ex
     assert f"| {1e3 * runs[101].rms_error:.3f} |" in done.stdout
     with pytest.raises(ts.TaskspaceError, match="unknown bundled gains file 'sarcos-ideal'"):
         ts.simulate(law, gains="bundled:sarcos-ideal")
+
+
+@pytest.mark.parametrize("robot, condition", [("panda", "hydraulic"), ("iiwa", "hydraulic"), ("sarcos", "identified-consistent")])
+def test_the_other_bundled_gains_fit_their_robot_only_and_reproduce_their_heldout_results(robot, condition):
+    arm = ts.Robot.bundled(robot)
+    name = f"bundled:{robot}-{condition}"
+    content = gains_file.read_gains_file(name, arm)
+    assert content["robot"]["urdf"] == f"bundled:{robot}" and content["trials"] == 60
+    assert json.loads(ts._native.normalize_condition(json.dumps(content["condition"]))) == ts.condition(condition)
+    other = ts.Robot.bundled("iiwa" if robot == "panda" else "panda")
+    with pytest.raises(ts.TaskspaceError, match="urdf_sha256"):
+        ts.simulate("acc2", robot=other, gains=name, condition=condition)
+    law = "acc2"
+    rms = [
+        ts.simulate(law, robot=arm, gains=name, condition=condition, period=2.0, seed=s).metrics.rms_error
+        for s in content["heldout_seeds"]
+    ]
+    assert np.median(rms) == pytest.approx(content["laws"][law]["heldout"]["rms_by_period"]["2.0"], rel=1e-12)
 
 
 def test_closed_loop_gains_by_meaning_from_python():

@@ -25,10 +25,15 @@ use crate::robot::{RobotDescription, BUNDLED_PREFIX};
 pub const FORMAT: &str = "taskspace-gains/1";
 
 /// The names of the bundled gains files, `ROBOT-CONDITION` (see the [module documentation](self)).
-pub const BUNDLED_GAINS: [&str; 1] = ["sarcos-hydraulic"];
+pub const BUNDLED_GAINS: [&str; 4] = ["sarcos-hydraulic", "sarcos-identified-consistent", "panda-hydraulic", "iiwa-hydraulic"];
 
 /// The text of the bundled gains file `name`, in the order of [`BUNDLED_GAINS`].
-const BUNDLED_TEXT: [&str; 1] = [include_str!("../../../models/gains/sarcos-hydraulic.json")];
+const BUNDLED_TEXT: [&str; 4] = [
+    include_str!("../../../models/gains/sarcos-hydraulic.json"),
+    include_str!("../../../models/gains/sarcos-identified-consistent.json"),
+    include_str!("../../../models/gains/panda-hydraulic.json"),
+    include_str!("../../../models/gains/iiwa-hydraulic.json"),
+];
 
 /// A gains file (see the [module documentation](self)).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

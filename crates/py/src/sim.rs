@@ -281,6 +281,15 @@ pub fn divergence_task_error(robot: &Bound<'_, PyRobot>, trajectory: &str) -> Py
     Ok(limits.task_error)
 }
 
+/// Checks that `trajectory` (JSON), placed on `robot` as an experiment places it, stays within the arm's reach
+/// (`Robot::check_reach`): the check every run makes, for callers that want it before starting any.
+#[pyfunction]
+pub fn check_trajectory(robot: &Bound<'_, PyRobot>, trajectory: &str) -> PyResult<()> {
+    let trajectory: TrajectoryConfig = parse("check_trajectory", "trajectory", trajectory)?;
+    let robot = &robot.get().robot;
+    robot.trajectory(trajectory).and_then(|t| robot.check_reach(&t)).map_err(|e| sim_error("check_trajectory", &e))
+}
+
 /// The paper's speeds: seconds per figure-8 cycle (8, 4, 2).
 #[pyfunction]
 pub fn paper_periods() -> Vec<f64> {
@@ -432,6 +441,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(gains_json, m)?)?;
     m.add_function(wrap_pyfunction!(figure8_json, m)?)?;
     m.add_function(wrap_pyfunction!(divergence_task_error, m)?)?;
+    m.add_function(wrap_pyfunction!(check_trajectory, m)?)?;
     m.add_function(wrap_pyfunction!(paper_periods, m)?)?;
     m.add_function(wrap_pyfunction!(normalize_config, m)?)?;
     m.add_function(wrap_pyfunction!(run_experiment, m)?)?;

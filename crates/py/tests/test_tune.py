@@ -132,6 +132,8 @@ def test_bad_input_is_refused_before_any_run(monkeypatch, tmp_path):
         tuning.tune("acc1", trials=1, gain_margin=0.5)
     with pytest.raises(ts.TaskspaceError, match="trajectory"):
         tuning.tune("acc1", trials=1, trajectory={"half_width": -1.0})
+    with pytest.raises(ts.TaskspaceError, match="beyond its reach"):
+        tuning.tune("acc1", trials=1, trajectory={"half_width": 2.0})  # a figure-8 outside the workspace
     panda = ts.Model.from_urdf(str(MODELS / "panda_arm7.urdf"))
     with pytest.raises(ts.TaskspaceError, match="panda_hnd"):
         ts.Robot(panda, "panda_hnd")

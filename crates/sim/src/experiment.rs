@@ -149,7 +149,7 @@ pub(crate) fn run_with_controller_model(
     let start = task_position(&robot.model, &mut truth, &robot.rest, frame, &offset)?;
     let limits = DivergenceLimits::new(robot, &config.trajectory)?;
     let trajectory = Trajectory::new(config.trajectory.clone(), start)?;
-    check_reach(robot, &trajectory)?;
+    robot.check_reach(&trajectory)?;
     let mut sensors = Sensors::for_model(config.condition.sensors.clone(), &robot.model, sensor_seed(config.seed))?;
     controller.reset();
 
@@ -254,24 +254,6 @@ pub(crate) fn run_with_controller_model(
 /// The seed of the sensor noise of a run with `seed`: a different stream than the model error's.
 pub fn sensor_seed(seed: u64) -> u64 {
     seed.wrapping_add(0x5e45_0125)
-}
-
-/// Refuses a trajectory that leaves the arm's reachable workspace ([`Robot::reach`]), sampled every 1 % of
-/// its duration: no controller can track it, and the run would only report a large error.
-fn check_reach(robot: &Robot, trajectory: &Trajectory) -> Result<(), SimError> {
-    let (shoulder, reach) = robot.reach()?;
-    for k in 0..=100 {
-        let t = trajectory.duration() * k as f64 / 100.0;
-        let distance = (trajectory.sample(t).x - shoulder).norm();
-        if distance > reach {
-            return Err(SimError::InvalidConfig(format!(
-                "trajectory: x_d(t = {t:.2} s) is {distance:.3} m from the shoulder of '{}', beyond its reach of {reach:.3} m \
-                 (make the trajectory smaller or move the rest posture)",
-                robot.name
-            )));
-        }
-    }
-    Ok(())
 }
 
 /// The plant of the condition's engine; an obstacle or a push needs rapier (checked by `Condition::validate`).

@@ -399,6 +399,25 @@ impl Robot {
         Trajectory::new(config, self.rest_task_position()?)
     }
 
+    /// Refuses a trajectory that leaves the arm's reachable workspace ([`Robot::reach`]), sampled every 1 % of
+    /// its duration: no controller can track it, and a run would only report a large error. Every experiment
+    /// checks its trajectory before the run; `Robot::trajectory` places a configuration as an experiment does.
+    pub fn check_reach(&self, trajectory: &Trajectory) -> Result<(), SimError> {
+        let (shoulder, reach) = self.reach()?;
+        for k in 0..=100 {
+            let t = trajectory.duration() * k as f64 / 100.0;
+            let distance = (trajectory.sample(t).x - shoulder).norm();
+            if distance > reach {
+                return Err(SimError::InvalidConfig(format!(
+                    "trajectory: x_d(t = {t:.2} s) is {distance:.3} m from the shoulder of '{}', beyond its reach of {reach:.3} m \
+                     (make the trajectory smaller or move the rest posture)",
+                    self.name
+                )));
+            }
+        }
+        Ok(())
+    }
+
     /// The task point at the rest posture (world frame, m).
     pub fn rest_task_position(&self) -> Result<Vector3<f64>, SimError> {
         let frame = self.model.frame_id(&self.task_frame)?;

@@ -511,6 +511,8 @@ def tune(
     # Checks the condition, the trajectory and the base gains for this robot (raises before any run).
     for p in periods:
         checked = experiment_config(name, robot=robot, condition=cond, period=p, trajectory=trajectory, gains=base, seed=train[0])
+    # Within the arm's reach (a figure-8 outside the workspace fails every run), checked before any run.
+    _native.check_trajectory(robot, json.dumps(checked["trajectory"], allow_nan=False))
     # The trajectory's size, so its divergence limit, is the same at every period.
     diverged_as = diverged_error(robot, checked["trajectory"])
     _native.Controller(name, robot.model, robot.task_frame, base)

@@ -27,27 +27,6 @@ fn reference_acceleration(task: &Task, gains: &Gains, k: &Kin, x_d: &[f64], xdot
         .collect()
 }
 
-struct Sample {
-    q: Vec<f64>,
-    v: Vec<f64>,
-    x_d: Vec<f64>,
-    xdot_d: Vec<f64>,
-    xddot_d: Vec<f64>,
-    kin: Kin,
-}
-
-fn samples(model: &Model, task: &Task, seed: u64) -> Vec<Sample> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    (0..STATES)
-        .map(|_| {
-            let (q, v) = random_state(model, &mut rng);
-            let kin = kinematics(model, task, &q, &v);
-            let (x_d, xdot_d, xddot_d) = random_reference(task, &kin.x, &mut rng);
-            Sample { q, v, x_d, xdot_d, xddot_d, kin }
-        })
-        .collect()
-}
-
 /// Steps a fresh controller once at the sample; returns τ and whether no regularisation was active.
 fn torque(c: &mut dyn TaskController, s: &Sample) -> (Vec<f64>, bool) {
     let mut tau = vec![0.0; s.q.len()];
@@ -62,7 +41,7 @@ fn for_exact_samples(law: Law, gains: &Gains, mut check: impl FnMut(&str, &Model
         let gains = Gains { q_rest: base.q_rest.clone(), ..gains.clone() };
         let mut c = build(law, &model, &task, &gains);
         let mut exact = 0;
-        for s in samples(&model, &task, seed as u64) {
+        for s in samples(&model, &task, seed as u64, STATES) {
             let (tau, is_exact) = torque(c.as_mut(), &s);
             assert!(tau.iter().all(|t| t.is_finite()));
             if is_exact {
@@ -142,7 +121,7 @@ fn null_space_terms_of_laws_3_4_6_7_8_produce_no_task_acceleration() {
         for (seed, (name, model, task, gains)) in cases().into_iter().enumerate() {
             let mut reference = build(law, &model, &task, &gains);
             let mut compared = 0;
-            for s in samples(&model, &task, 10 + seed as u64) {
+            for s in samples(&model, &task, 10 + seed as u64, STATES) {
                 let other = other_null_space_gains(&mut rng, &gains.q_rest);
                 let mut c = build(law, &model, &task, &other);
                 let (tau_a, exact_a) = torque(reference.as_mut(), &s);
@@ -170,7 +149,7 @@ fn the_projectors_annihilate_the_task() {
         let mut pinv = DampedPinv::new(m, n);
         let mut jbar = InertiaWeightedPinv::new(m, n);
         let mut data = Data::new(&model);
-        for s in samples(&model, &task, 3) {
+        for s in samples(&model, &task, 3, STATES) {
             let jac = &s.kin.jac;
             let z: Vec<f64> = (0..n).map(|_| rng.gen_range(-10.0..10.0)).collect();
             let mut out = vec![0.0; n];

@@ -6,8 +6,6 @@ mod common;
 
 use common::*;
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use taskspace_controllers::{
     ControlError, Gains, Law, Metric, MetricLaw, Nominal, Regularization, StackInput, StackLevel, StackTask, StepInput,
     Task, TaskReference, TaskStack,
@@ -15,26 +13,6 @@ use taskspace_controllers::{
 use taskspace_dynamics::{crba, forward_dynamics, nle, Data, Model};
 
 const STATES: usize = 25;
-
-struct Sample {
-    q: Vec<f64>,
-    v: Vec<f64>,
-    x_d: Vec<f64>,
-    xdot_d: Vec<f64>,
-    xddot_d: Vec<f64>,
-}
-
-fn samples(model: &Model, task: &Task, seed: u64) -> Vec<Sample> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    (0..STATES)
-        .map(|_| {
-            let (q, v) = random_state(model, &mut rng);
-            let k = kinematics(model, task, &q, &v);
-            let (x_d, xdot_d, xddot_d) = random_reference(task, &k.x, &mut rng);
-            Sample { q, v, x_d, xdot_d, xddot_d }
-        })
-        .collect()
-}
 
 fn frame(task: &Task) -> String {
     task.frame().to_string()
@@ -94,7 +72,7 @@ fn a_lower_task_never_moves_a_higher_task() {
                 let mut stacks: Vec<TaskStack> =
                     (1..=3).map(|k| TaskStack::new(model.clone(), tasks[..k].to_vec(), level, reg.clone()).unwrap()).collect();
                 let mut lower_damped = 0;
-                for s in samples(&model, &task, seed as u64) {
+                for s in samples(&model, &task, seed as u64, STATES) {
                     let hand = kinematics(&model, &Task::pose(frame(&task)), &s.q, &s.v);
                     let r = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(hand.x[3], hand.x[4], hand.x[5], hand.x[6]));
                     let rd = nalgebra::UnitQuaternion::from_scaled_axis(nalgebra::Vector3::new(0.3, -0.2, 0.1)) * r;
@@ -161,7 +139,7 @@ fn one_task_stacks_are_the_paper_laws() {
         let mut torque = TaskStack::new(model.clone(), with_posture, StackLevel::Torque, reg.clone()).unwrap();
         let mut single = TaskStack::new(model.clone(), vec![frame_task], StackLevel::Torque, reg).unwrap();
         let mut compared = 0;
-        for s in samples(&model, &task, 100 + seed as u64) {
+        for s in samples(&model, &task, 100 + seed as u64, STATES) {
             let frame_ref = TaskReference::Frame { x_d: &s.x_d, xdot_d: &s.xdot_d, xddot_d: &s.xddot_d };
             let refs = [frame_ref, TaskReference::Posture { q_d: &gains.q_rest, qdot_d: &zeros, qddot_d: &zeros }];
             let tau_null = null_term(&gains, &s);
@@ -213,7 +191,7 @@ fn the_metric_law_is_gauss_principle_and_contains_the_paper_laws() {
                     (Metric::InverseInertiaSquared, Nominal::CompensatedAcceleration) => Some((3, Law::Acc1)),
                     _ => None,
                 };
-                for s in samples(&model, &task, 200 + seed as u64).iter().take(8) {
+                for s in samples(&model, &task, 200 + seed as u64, STATES).iter().take(8) {
                     let mut tau = vec![0.0; s.q.len()];
                     law.step(&StepInput::new(&s.q, &s.v, &s.x_d, &s.xdot_d, &s.xddot_d, 0.002), &mut tau).unwrap();
                     if !law.report().is_exact() {

@@ -3,7 +3,8 @@
 #![allow(dead_code)] // each test binary uses a different subset
 
 use nalgebra::{UnitQuaternion, Vector3};
-use rand::Rng;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use taskspace_controllers::{orientation_error, Gains, Law, StepInput, Task, TaskController};
 use taskspace_dynamics::{
     forward_dynamics, frame_classical_acceleration, frame_jacobian, frame_placement, point_classical_acceleration,
@@ -116,6 +117,30 @@ pub fn random_reference(task: &Task, x: &[f64], rng: &mut impl Rng) -> (Vec<f64>
     let xdot_d = (0..m).map(|_| rng.gen_range(-0.5..0.5)).collect();
     let xddot_d = (0..m).map(|_| rng.gen_range(-5.0..5.0)).collect();
     (x_d, xdot_d, xddot_d)
+}
+
+/// A random state of the arm and a random reference near its task point: the identity tests' sample.
+pub struct Sample {
+    pub q: Vec<f64>,
+    pub v: Vec<f64>,
+    pub x_d: Vec<f64>,
+    pub xdot_d: Vec<f64>,
+    pub xddot_d: Vec<f64>,
+    /// The task's kinematics at `(q, v)`.
+    pub kin: Kin,
+}
+
+/// `count` samples of `model` with `task`, seeded.
+pub fn samples(model: &Model, task: &Task, seed: u64, count: usize) -> Vec<Sample> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..count)
+        .map(|_| {
+            let (q, v) = random_state(model, &mut rng);
+            let kin = kinematics(model, task, &q, &v);
+            let (x_d, xdot_d, xddot_d) = random_reference(task, &kin.x, &mut rng);
+            Sample { q, v, x_d, xdot_d, xddot_d, kin }
+        })
+        .collect()
 }
 
 /// The task acceleration `ẍ = J q̈ + J̇ q̇` that `tau` produces on the exact model.

@@ -81,7 +81,6 @@ pub unsafe extern "C" fn taskspace_gains_default(gains: *mut TaskspaceGains) -> 
 
 /// A C view of `g` (its vectors borrowed).
 pub(crate) fn view(g: &Gains) -> TaskspaceGains {
-    let r = &g.regularization;
     TaskspaceGains {
         kp: g.kp,
         kd: g.kd,
@@ -98,14 +97,22 @@ pub(crate) fn view(g: &Gains) -> TaskspaceGains {
             PinvRate::Analytic => TASKSPACE_PINV_RATE_ANALYTIC,
             PinvRate::Numerical => TASKSPACE_PINV_RATE_NUMERICAL,
         },
-        regularization: TaskspaceRegularization {
-            dls_sigma: r.dls_sigma,
-            dls_lambda: r.dls_lambda,
-            inertia_threshold: r.inertia_threshold,
-            inertia_ridge: r.inertia_ridge,
-            task_inertia_threshold: r.task_inertia_threshold,
-            task_inertia_ridge: r.task_inertia_ridge,
-        },
+        regularization: TaskspaceRegularization::from(&g.regularization),
+    }
+}
+
+impl From<&Regularization> for TaskspaceRegularization {
+    fn from(r: &Regularization) -> Self {
+        // Destructured without `..`: a new field of `Regularization` must be mirrored here and below.
+        let Regularization { dls_sigma, dls_lambda, inertia_threshold, inertia_ridge, task_inertia_threshold, task_inertia_ridge } = *r;
+        TaskspaceRegularization { dls_sigma, dls_lambda, inertia_threshold, inertia_ridge, task_inertia_threshold, task_inertia_ridge }
+    }
+}
+
+impl From<&TaskspaceRegularization> for Regularization {
+    fn from(r: &TaskspaceRegularization) -> Self {
+        let TaskspaceRegularization { dls_sigma, dls_lambda, inertia_threshold, inertia_ridge, task_inertia_threshold, task_inertia_ridge } = *r;
+        Regularization { dls_sigma, dls_lambda, inertia_threshold, inertia_ridge, task_inertia_threshold, task_inertia_ridge }
     }
 }
 
@@ -148,14 +155,6 @@ pub(crate) unsafe fn copy_into(c: &TaskspaceGains, g: &mut Gains) -> Result<(), 
             )))
         }
     };
-    let r = &c.regularization;
-    *regularization = Regularization {
-        dls_sigma: r.dls_sigma,
-        dls_lambda: r.dls_lambda,
-        inertia_threshold: r.inertia_threshold,
-        inertia_ridge: r.inertia_ridge,
-        task_inertia_threshold: r.task_inertia_threshold,
-        task_inertia_ridge: r.task_inertia_ridge,
-    };
+    *regularization = Regularization::from(&c.regularization);
     Ok(())
 }

@@ -333,6 +333,38 @@ impl HydraulicConfig {
     /// which the blocked loop's linear model, spool and sampling included, is at -3 dB at
     /// `torque_bandwidth_hz`, with its stated overshoot and peaking; an error if no stable loop reaches it.
     pub fn servo_design(&self) -> Result<ServoDesign, SimError> {
+        let (model, chosen) = self.servo_gains()?;
+        let (fb, b, cut) = (self.torque_bandwidth_hz, self.setpoint_weight, std::f64::consts::FRAC_1_SQRT_2);
+        let settle = if self.integral_ratio > 0.0 { (10.0 / fb).max(5.0 / (self.integral_ratio * fb)) } else { 10.0 / fb };
+        // The peak and the first -3 dB crossing over frequency, on a log grid from f_b / 1000 to Nyquist.
+        let (f0, nyquist) = (1e-3 * fb, 0.5 * self.servo_rate_hz);
+        let grid: Vec<(f64, f64)> = (0..=4000)
+            .map(|k| {
+                let f = f0 * (nyquist / f0).powf(k as f64 / 4000.0);
+                (f, model.response(chosen, b, f).norm())
+            })
+            .collect();
+        let peak_magnitude = grid.iter().map(|&(_, m)| m).fold(0.0, f64::max);
+        let bandwidth_hz = grid
+            .windows(2)
+            .find(|w| w[1].1 < cut)
+            .map(|w| {
+                let s = (w[0].1 - cut) / (w[0].1 - w[1].1);
+                (w[0].0.ln() + s * (w[1].0.ln() - w[0].0.ln())).exp()
+            })
+            .unwrap_or(nyquist);
+        Ok(ServoDesign {
+            loop_gain: chosen.0,
+            integral_gain: chosen.1,
+            bandwidth_hz,
+            overshoot: model.overshoot(chosen, b, settle),
+            peak_magnitude,
+        })
+    }
+
+    /// The design's model and gains `(g, g_i)` alone, without the stated figures of [`Self::servo_design`] (its
+    /// frequency sweep and step response): what building the servo needs, once per plant.
+    fn servo_gains(&self) -> Result<(BlockedLoop, (f64, f64)), SimError> {
         let fb = self.torque_bandwidth_hz;
         let wb = 2.0 * std::f64::consts::PI * fb;
         let model = BlockedLoop::new(self);
@@ -372,32 +404,7 @@ impl HydraulicConfig {
                 lo = mid;
             }
         }
-        let chosen = gains(hi);
-        let settle = if self.integral_ratio > 0.0 { (10.0 / fb).max(5.0 / (self.integral_ratio * fb)) } else { 10.0 / fb };
-        // The peak and the first -3 dB crossing over frequency, on a log grid from f_b / 1000 to Nyquist.
-        let (f0, nyquist) = (1e-3 * fb, 0.5 * self.servo_rate_hz);
-        let grid: Vec<(f64, f64)> = (0..=4000)
-            .map(|k| {
-                let f = f0 * (nyquist / f0).powf(k as f64 / 4000.0);
-                (f, model.response(chosen, b, f).norm())
-            })
-            .collect();
-        let peak_magnitude = grid.iter().map(|&(_, m)| m).fold(0.0, f64::max);
-        let bandwidth_hz = grid
-            .windows(2)
-            .find(|w| w[1].1 < cut)
-            .map(|w| {
-                let s = (w[0].1 - cut) / (w[0].1 - w[1].1);
-                (w[0].0.ln() + s * (w[1].0.ln() - w[0].0.ln())).exp()
-            })
-            .unwrap_or(nyquist);
-        Ok(ServoDesign {
-            loop_gain: chosen.0,
-            integral_gain: chosen.1,
-            bandwidth_hz,
-            overshoot: model.overshoot(chosen, b, settle),
-            peak_magnitude,
-        })
+        Ok((model, gains(hi)))
     }
 }
 
@@ -551,7 +558,8 @@ impl HydraulicServo {
         config.validate(plant.rate_hz)?;
         let span = config.supply_pressure - config.return_pressure;
         let nominal_edge = (0.5 * span).sqrt();
-        let design = config.servo_design()?;
+        // The gains only: the design's stated figures (a frequency sweep, a step response) are not needed here.
+        let (_, (loop_gain, integral_gain)) = config.servo_gains()?;
         let mut joints = Vec::with_capacity(model.nv());
         for joint in model.joints() {
             let limits = joint.limits;
@@ -588,8 +596,8 @@ impl HydraulicServo {
                 total_volume,
                 lower: limits.lower,
                 upper: limits.upper,
-                kp: design.loop_gain / oil_gain,
-                ki: design.integral_gain / oil_gain,
+                kp: loop_gain / oil_gain,
+                ki: integral_gain / oil_gain,
             });
         }
         let steps_per_servo = (plant.rate_hz / config.servo_rate_hz).round() as usize;

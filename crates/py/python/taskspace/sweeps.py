@@ -32,17 +32,9 @@ from .sim import Robot, _robot_arg, _same_robot, experiment_config, robot_from_d
 
 __all__ = ["COLUMNS", "grid", "run_record", "sweep"]
 
-#: The columns of a sweep's records, in order.
-COLUMNS = (
-    "index",
-    "run_id",
-    "law",
-    "paper_number",
-    "period",
-    "condition",
-    "robot",
-    "model_error",
-    "seed",
+# The run's metrics a record copies (the Rust `Metrics` fields), and its limit excursions, `metrics["limits"]
+# [kind][what]` as the column `{kind}_limit_{what}`.
+_METRICS = (
     "rms_error",
     "max_error",
     "null_space_drift",
@@ -51,27 +43,17 @@ COLUMNS = (
     "high_frequency_effort",
     "diverged_at",
     "divergence",
-    "position_limit_time",
-    "position_limit_excess",
-    "velocity_limit_time",
-    "velocity_limit_excess",
-    "torque_limit_time",
-    "torque_limit_excess",
+)
+_LIMIT_KEYS = tuple((kind, what) for kind in ("position", "velocity", "torque") for what in ("time", "excess"))
+_LIMITS = tuple(f"{kind}_limit_{what}" for kind, what in _LIMIT_KEYS)
+#: The columns of a sweep's records, in order.
+COLUMNS = (
+    *("index", "run_id", "law", "paper_number", "period", "condition", "robot", "model_error", "seed"),
+    *_METRICS,
+    *_LIMITS,
     "config",
 )
-_LIMITS = tuple(f"{kind}_limit_{what}" for kind in ("position", "velocity", "torque") for what in ("time", "excess"))
-_FLOATS = (
-    "period",
-    "model_error",
-    "rms_error",
-    "max_error",
-    "null_space_drift",
-    "posture_error",
-    "torque_rms",
-    "high_frequency_effort",
-    "diverged_at",
-    *_LIMITS,
-)
+_FLOATS = ("period", "model_error", *(m for m in _METRICS if m != "divergence"), *_LIMITS)
 _INTS = ("index", "paper_number", "seed")
 _PARAMETERS = ("robot", "law", "condition", "period", "trajectory", "gains", "seed", "model_error")
 _CONFIG_KEYS = {"law", "trajectory", "condition", "gains", "seed"}
@@ -143,24 +125,8 @@ def run_record(config_text: str, index: int, robot=None) -> dict:
         "robot": robot_label(config["robot"]),
         "model_error": model.get("magnitude", 0.0) if model["kind"] in ("perturbed", "exact") else None,
         "seed": config["seed"],
-        **{
-            k: metrics.get(k)
-            for k in (
-                "rms_error",
-                "max_error",
-                "null_space_drift",
-                "posture_error",
-                "torque_rms",
-                "high_frequency_effort",
-                "diverged_at",
-                "divergence",
-            )
-        },
-        **{
-            f"{kind}_limit_{what}": metrics["limits"][kind][what]
-            for kind in ("position", "velocity", "torque")
-            for what in ("time", "excess")
-        },
+        **{k: metrics.get(k) for k in _METRICS},
+        **{column: metrics["limits"][kind][what] for column, (kind, what) in zip(_LIMITS, _LIMIT_KEYS)},
         "config": json.dumps(config, sort_keys=True, allow_nan=False),
     }
 

@@ -153,6 +153,19 @@ def test_when_no_trial_meets_the_constraints_it_says_so_and_returns_no_gains():
     assert r.to_dict()["gains"] is None
 
 
+def test_warm_start_gains_are_tried_right_after_the_defaults(acc1):
+    # A map cell starts from its neighbours' tuned gains: trial 1 is acc1's optimum, so with a budget of 2 the
+    # result is at least as good as that optimum on its training seed (the same runs).
+    r = tuned("acc1", trials=2, warm_start=[acc1.gains])
+    assert r.trials[1].params == pytest.approx(acc1.best.params, rel=1e-12)
+    assert r.trials[1].score == pytest.approx(acc1.best.score, rel=1e-12)
+    assert r.best.score <= acc1.best.score
+    assert r.setup["warm_start"] == [r.trials[1].params]
+    # clipped into the search range, like the default gains
+    far = dict(acc1.gains, kp=1e7)
+    assert tuned("acc1", trials=2, warm_start=[far]).trials[1].params["kp"] == tuning.PARAMETERS["kp"].high
+
+
 def test_a_posture_given_in_the_base_gains_is_kept():
     # The tuner used to overwrite q_rest with the robot's rest posture, whatever the base gains said.
     q_rest = [0.1, -0.4, 0.0, 1.5, 0.0, 0.1, 0.0]

@@ -472,6 +472,7 @@ def tune(
     effort_bound: float = EFFORT_BOUND,
     gain_margin: float = GAIN_MARGIN,
     base_gains: Optional[Mapping[str, Any]] = None,
+    warm_start: Iterable[Mapping[str, Any]] = (),
     executor=None,
     max_workers: Optional[int] = None,
     journal: Optional[Union[str, "os.PathLike[str]"]] = None,
@@ -484,6 +485,8 @@ def tune(
     overrides of the figure-8 (``cycles``, ``half_width``, ...). ``seed``: the optimiser's seed.
     ``effort_bound``, ``gain_margin``: the constraints (see :data:`EFFORT_BOUND`, :data:`GAIN_MARGIN`).
     ``base_gains``: the gains the search starts from and that are not tuned (default the robot's defaults).
+    ``warm_start``: further gains of this law (for example those tuned for a neighbouring condition) tried right
+    after the default gains, each as the nearest point of the search space; they take trials from the budget.
     ``executor``, ``max_workers``: as for :func:`taskspace.sweep`. ``journal``: a file that keeps the finished
     trials (resumable). ``progress(done, trials, best)``: called after each trial.
 
@@ -517,6 +520,7 @@ def tune(
     diverged_as = diverged_error(robot, checked["trajectory"])
     _native.Controller(name, robot.model, robot.task_frame, base)
     space = search_space(name)
+    starts = [_params_of(name, dict(g), base) for g in warm_start]
     optuna = _optuna()
 
     setup = {
@@ -533,6 +537,7 @@ def tune(
         "effort_bound": effort_bound,
         "gain_margin": gain_margin,
         "search_space": [{"name": p.name, "low": p.low, "high": p.high, "log": p.log} for p in space],
+        "warm_start": starts,
         "optuna": optuna.__version__,
     }
     store = _Journal(journal, setup) if journal is not None else None
@@ -543,6 +548,8 @@ def tune(
         sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=max(1, min(10, trials // 3)), multivariate=True)
     study = optuna.create_study(direction="minimize", sampler=sampler)
     study.enqueue_trial(_params_of(name, base, base))
+    for params in starts:
+        study.enqueue_trial(params)
     distributions = {p.name: optuna.distributions.FloatDistribution(p.low, p.high, log=p.log) for p in space}
     results: list = []
     best: Optional[TrialResult] = None

@@ -84,6 +84,12 @@ def test_experiment_config_presets_and_overrides():
               "plane": {"horizontal": [1.0, 0.0, 0.0], "vertical": [0.0, 0.0, 1.0]}}
     r = ts.simulate("dyn2", trajectory=circle)
     assert r.config["trajectory"]["kind"] == "circle" and not r.metrics.diverged
+    # Another variant replaces the old one whole (its magnitude is not left behind), also from a complete
+    # condition dict, which is what the tuner and the sweeps receive; the same variant merges field by field.
+    exact = ts.condition("hydraulic", controller_model={"kind": "exact"})
+    assert exact["controller_model"] == {"kind": "exact"}
+    assert ts.condition(exact)["controller_model"] == {"kind": "exact"}
+    assert ts.condition("hydraulic", controller_model={"magnitude": 0.3})["controller_model"] == {"kind": "perturbed", "magnitude": 0.3}
 
 
 def test_config_errors():

@@ -54,10 +54,14 @@ _Overrides = Optional[Mapping[str, Any]]
 
 
 def _merge(base: dict, overrides: Mapping[str, Any]) -> dict:
-    """``base`` with ``overrides`` merged in: dicts recursively, anything else replaced."""
+    """``base`` with ``overrides`` merged in: dicts recursively, anything else replaced. A dict that names another
+    ``kind`` than the one it overrides (``controller_model={"kind": "exact"}`` over a perturbed model) is another
+    variant and replaces it whole, so that no field of the old variant is left behind."""
     out = copy.deepcopy(base)
     for key, value in overrides.items():
-        if isinstance(value, Mapping) and isinstance(out.get(key), dict):
+        old = out.get(key)
+        other_kind = isinstance(value, Mapping) and isinstance(old, dict) and "kind" in value and value["kind"] != old.get("kind")
+        if isinstance(value, Mapping) and isinstance(old, dict) and not other_kind:
             out[key] = _merge(out[key], value)
         else:
             out[key] = copy.deepcopy(value)

@@ -192,8 +192,17 @@ def _parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("report", help="rerun the paper's study and write the report (Markdown, figures, data)")
     r.add_argument("--out", default="docs/report", help="directory of the report (default docs/report)")
-    r.add_argument("--quick", action="store_true", help="the reduced study of the test suite (one seed, two points per sweep)")
-    r.add_argument("--workers", type=int, default=None, help="threads of the sweeps (default: one per CPU)")
+    r.add_argument(
+        "--scale",
+        choices=("quick", "committed", "full"),
+        default=None,
+        help="the study's size: committed (default; the committed report, within 30 minutes on 2 cores), quick (the "
+        "test suite's reduced study), full (finer maps, more seeds and trials: for a Dask cluster, see --scheduler)",
+    )
+    r.add_argument("--quick", action="store_true", help="the same as --scale quick")
+    r.add_argument("--workers", type=int, default=None, help="threads of the local pool (default: one per CPU)")
+    r.add_argument("--executor", choices=("threads", "dask"), default="threads", help="where the tuning and map runs go (default a local thread pool)")
+    r.add_argument("--scheduler", default=None, help="address of a Dask scheduler (implies --executor dask)")
     return parser
 
 
@@ -201,17 +210,36 @@ def _report(args) -> None:
     import dataclasses
     import time
 
-    from .report import FULL, QUICK, build_report
+    from .report import SCALES, build_report
 
-    settings = QUICK if args.quick else FULL
+    if args.quick and args.scale not in (None, "quick"):
+        raise _native.TaskspaceError(f"--quick is --scale quick; it contradicts --scale {args.scale}")
+    scale = "quick" if args.quick else (args.scale or "committed")
+    settings = SCALES[scale]
     if args.workers is not None:
         if args.workers < 1:
             raise _native.TaskspaceError(f"--workers must be at least 1, got {args.workers}")
         settings = dataclasses.replace(settings, workers=args.workers)
     started = time.perf_counter()
     say = lambda stage: print(f"[{time.perf_counter() - started:6.1f} s] {stage}", file=sys.stderr, flush=True)  # noqa: E731
-    path = build_report(args.out, settings, quick=args.quick, progress=say)
+    executor, client = _executor(args)
+    try:
+        path = build_report(args.out, settings, scale=scale, executor=executor, progress=say)
+    finally:
+        if client is not None:
+            client.close()
     print(f"report written to {path} in {time.perf_counter() - started:.0f} s", file=sys.stderr)
+
+
+def _executor(args) -> tuple:
+    """``(executor, client)`` of ``--executor``/``--scheduler``: a Dask client's executor (a local cluster without
+    ``--scheduler``), or ``(None, None)`` for the local thread pool."""
+    if args.scheduler is None and args.executor != "dask":
+        return None, None
+    from dask.distributed import Client
+
+    client = Client(args.scheduler) if args.scheduler is not None else Client(processes=False)
+    return client.get_executor(), client
 
 
 def _mm(value: Optional[float]) -> str:
@@ -249,12 +277,7 @@ def _tune(args) -> None:
     if args.gain_margin is not None:
         options["gain_margin"] = args.gain_margin
     journal = Path(args.journal if args.journal is not None else args.out + ".trials")
-    executor, client = None, None
-    if args.scheduler is not None or args.executor == "dask":
-        from dask.distributed import Client
-
-        client = Client(args.scheduler) if args.scheduler is not None else Client(processes=False)
-        executor = client.get_executor()
+    executor, client = _executor(args)
     results = []
     started = time.perf_counter()
     try:

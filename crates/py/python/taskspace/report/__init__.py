@@ -1,8 +1,9 @@
 """The report: the paper's study (Table I under four conditions, Figs. 2 and 3, sensitivity sweeps, null-space
 motion, contact and windup, identification) rerun in simulation and written as Markdown with its figures::
 
-    python -m taskspace report --out docs/report           # the committed report
-    python -m taskspace report --out /tmp/report --quick   # the reduced study of the test suite
+    python -m taskspace report --out docs/report                          # the committed report
+    python -m taskspace report --out /tmp/report --quick                  # the reduced study of the test suite
+    python -m taskspace report --out big --scale full --scheduler HOST:8786   # at cluster scale, on Dask
 
 Stages: :mod:`.study` runs the experiments, :mod:`.claims` checks the paper's conclusions against them,
 :mod:`.figures` draws, :mod:`.document` writes. Needs matplotlib (``pip install .[plot]``).
@@ -19,14 +20,18 @@ import tempfile
 from pathlib import Path
 from typing import Callable, Optional, Union
 
-from .claims import check_claims
+from .claims import check_claims, check_tuned_claims
 from .document import COMMAND, render
-from .study import FULL, METRIC_KEYS, QUICK, StudySettings, run_study
+from .study import COMMITTED, FULL, METRIC_KEYS, QUICK, SCALES, StudySettings, run_study
 
-__all__ = ["COMMAND", "FULL", "QUICK", "StudySettings", "build_report"]
+__all__ = ["COMMAND", "COMMITTED", "FULL", "QUICK", "SCALES", "StudySettings", "build_report"]
 
 #: The report's Markdown, in its directory (next to `figures/` and `data/`).
 REPORT_FILE = "README.md"
+#: The folder in the report's directory that keeps the tuning journals and the held-out runs while the report
+#: runs: a report interrupted and started again with the same ``--out`` resumes from them; a complete report
+#: removes it.
+WORK_DIR = ".report-work"
 
 
 def _csv(columns: tuple, rows) -> str:
@@ -55,28 +60,72 @@ def _sweep_csv(study: dict) -> str:
     return _csv(("sweep", "value", "law", "seed"), rows)
 
 
+def _tuned_csv(study: dict) -> str:
+    """The held-out runs of the tuned Table I: one row per setup, gains (default or tuned), law, period, seed."""
+    rows = (
+        ((key, kind, law, period, seed), r)
+        for key, setup in study["tuned"].items()
+        for kind in ("default", "tuned")
+        for law, cells in setup[kind]["cells"].items()
+        if cells is not None
+        for period, records in cells.items()
+        for seed, r in zip(setup[kind]["seeds"], records)
+    )
+    return _csv(("setup", "gains", "law", "period", "seed"), rows)
+
+
+def _maps_csv(study: dict) -> str:
+    """Every map cell's tuned held-out score per law (empty: no gains met the constraints), and its winner."""
+    buf = io.StringIO()
+    writer = csv.writer(buf)
+    writer.writerow(("map", "x", "x_value", "y", "y_value", "law", "heldout_score", "winner", "winner_3_8"))
+    for name, regime in study["maps"].items():
+        for i, column in enumerate(regime["cells"]):
+            for j, c in enumerate(column):
+                for law, entry in c["laws"].items():
+                    score = "" if entry["score"] is None else entry["score"]
+                    writer.writerow((name, regime["x"]["name"], regime["x"]["values"][i], regime["y"]["name"], regime["y"]["values"][j], law, score, c["winner"] or "", c["model_based"]["winner"] or ""))
+    return buf.getvalue()
+
+
 def build_report(
     out: Union[str, "os.PathLike[str]"],
     settings: Optional[StudySettings] = None,
     *,
     quick: bool = False,
+    scale: Optional[str] = None,
+    executor=None,
     progress: Optional[Callable[[str], None]] = None,
 ) -> Path:
     """Runs the study and writes the report into the directory ``out``: ``README.md``, ``figures/*.png`` and
-    ``data/`` (``study.json``, ``table_i.csv``, ``sensitivity.csv``). ``settings`` default to :data:`FULL`
-    (:data:`QUICK` with ``quick``). The report is assembled in a temporary directory and moved into ``out`` only
-    when complete, replacing the files of an earlier report and leaving every other file there alone. Returns
-    the path of the report's Markdown."""
+    ``data/`` (``study.json``, ``table_i.csv``, ``sensitivity.csv``, ``tuned_table_i.csv``, ``maps.csv``). ``settings`` default to those of ``scale``
+    (:data:`SCALES`: ``committed``, the default, ``quick`` or ``full``; ``quick=True`` is ``scale="quick"``).
+    ``executor``: where the tuner's and the maps' runs go (see :func:`.study.run_study`). The tuning journals and
+    held-out runs are kept in ``out/.report-work`` while the report runs (:data:`WORK_DIR`), so that a report
+    interrupted and run again with the same ``out`` resumes from them, and removed when the report is complete.
+    The report is assembled in a temporary directory and moved into ``out`` only when complete, replacing the
+    files of an earlier report and leaving every other file there alone. Returns the path of the report's
+    Markdown."""
     from ..analysis import _figure_class  # fails early, before minutes of runs, when matplotlib is missing
 
     _figure_class()
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise NotADirectoryError(f"report: --out {out} exists and is not a directory")
-    settings = settings or (QUICK if quick else FULL)
-    study, runs = run_study(settings, progress=progress)
+    if quick and scale not in (None, "quick"):
+        raise ValueError(f"report: quick=True contradicts scale={scale!r}")
+    scale = "quick" if quick else (scale or "committed")
+    if scale not in SCALES:
+        raise ValueError(f"report: scale must be one of {sorted(SCALES)}, got {scale!r}")
+    settings = settings or SCALES[scale]
+    work = out / WORK_DIR
+    if work.exists() and progress:
+        progress(f"resuming from the finished tuning trials and runs in {work}")
+    study, runs = run_study(settings, progress=progress, work=work, executor=executor)
     claims = check_claims(study)
     study["claims"] = claims
+    tuned_claims = check_tuned_claims(study)
+    study["tuned_claims"] = tuned_claims
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=".report-", dir=out.parent) as tmp:
         staged = Path(tmp)
@@ -89,10 +138,13 @@ def build_report(
         (staged / "data" / "study.json").write_text(json.dumps(study, indent=1, allow_nan=False) + "\n")
         (staged / "data" / "table_i.csv").write_text(_table_csv(study))
         (staged / "data" / "sensitivity.csv").write_text(_sweep_csv(study))
-        (staged / REPORT_FILE).write_text(render(study, claims, figures, quick=quick))
+        (staged / "data" / "tuned_table_i.csv").write_text(_tuned_csv(study))
+        (staged / "data" / "maps.csv").write_text(_maps_csv(study))
+        (staged / REPORT_FILE).write_text(render(study, claims, figures, quick=scale == "quick", tuned_claims=tuned_claims))
         out.mkdir(parents=True, exist_ok=True)
         for path in sorted(p for p in staged.rglob("*") if p.is_file()):
             target = out / path.relative_to(staged)
             target.parent.mkdir(parents=True, exist_ok=True)
             shutil.move(str(path), str(target))
+    shutil.rmtree(work, ignore_errors=True)
     return out / REPORT_FILE

@@ -16,7 +16,7 @@ import numpy as np
 from ..sim import LAWS, PAPER_PERIODS
 from .study import PAPER_TABLE_I
 
-__all__ = ["Claim", "cell", "check_claims", "law_scores", "paper_order", "paper_scores", "ranking", "spearman", "sweep_cell"]
+__all__ = ["Claim", "cell", "check_claims", "check_tuned_claims", "tuned_tables", "law_scores", "paper_order", "paper_scores", "ranking", "spearman", "sweep_cell"]
 
 #: The laws that premultiply the null-space term by M (the paper's 3, 4 and 8), and the pairs that differ only
 #: in that (4 vs 5, 8 vs 7).
@@ -49,10 +49,14 @@ def sweep_cell(sweep: dict, law: str, value: float, key: str = "rms_error") -> d
 
 
 def law_scores(table: dict, key: str = "rms_error") -> dict:
-    """Each law's mean over the speeds of its cells' medians (infinity if any run diverged)."""
+    """Each law's mean over the table's speeds of its cells' medians (infinity if any run diverged, or if the law
+    has no cells: no gains met the tuner's constraints)."""
     scores = {}
     for law in LAWS:
-        cells = [cell(table["cells"][law][str(p)], key) for p in PAPER_PERIODS]
+        if table["cells"][law] is None:
+            scores[law] = math.inf
+            continue
+        cells = [cell(records, key) for records in table["cells"][law].values()]
         scores[law] = math.inf if any(c["diverged"] or c["median"] is None for c in cells) else float(np.mean([c["median"] for c in cells]))
     return scores
 
@@ -89,6 +93,14 @@ def _ratio(a: float, b: float) -> Optional[float]:
 
 def _mm(x: Optional[float]) -> str:
     return "diverged" if x is None or math.isinf(x) else f"{1e3 * x:.2f} mm"
+
+
+def _score(table: dict, scores: dict, law: str) -> str:
+    """A law's score in words: in mm, or why it has none (a diverged run, or no gains that met the tuner's
+    constraints)."""
+    if table["cells"][law] is None:
+        return "no score: no gains met the tuner's constraints"
+    return _mm(scores[law])
 
 
 def _name(law: str) -> str:
@@ -135,16 +147,21 @@ def _exact_model(study: dict) -> Claim:
     )
 
 
-def _law5_best(study: dict) -> Claim:
+#: The imperfect conditions of the default-gain Table I, and the conditions of the tuned Table I on the default arm.
+IMPERFECT = ("hydraulic", "identified-ls", "identified-consistent")
+TUNED = ("hydraulic", "identified-consistent", "sarcos")
+
+
+def _law5_best(tables: dict, names: Sequence[str]) -> Claim:
     parts, ranks = [], {}
-    for name in ("hydraulic", "identified-ls", "identified-consistent"):
-        scores = law_scores(study["tables"][name])
+    for name in names:
+        scores = law_scores(tables[name])
         overall = ranking(scores)
         model_based = ranking(scores, LAWS[2:])
         ranks[name] = (overall.index("acc2") + 1, model_based.index("acc2") + 1)
         parts.append(
-            f"`{name}`: law 5 scores {_mm(scores['acc2'])}, rank {ranks[name][0]} of 8 and {ranks[name][1]} of the 6 "
-            f"model-based laws 3-8; the best is {_name(overall[0])} with {_mm(scores[overall[0]])}"
+            f"`{name}`: law 5 scores {_score(tables[name], scores, 'acc2')}, rank {ranks[name][0]} of 8 and {ranks[name][1]} "
+            f"of the 6 model-based laws 3-8; the best is {_name(overall[0])} with {_score(tables[name], scores, overall[0])}"
         )
     if all(r[0] == 1 for r in ranks.values()):
         verdict = "reproduced"
@@ -164,13 +181,16 @@ def _law5_best(study: dict) -> Claim:
     )
 
 
-def _hsu_hardest(study: dict) -> Claim:
+def _hsu_hardest(tables: dict, names: Sequence[str]) -> Claim:
     parts, ranks = [], {}
-    for name in ("hydraulic", "identified-ls", "identified-consistent"):
-        scores = law_scores(study["tables"][name])
+    for name in names:
+        scores = law_scores(tables[name])
         order = ranking(scores)
         ranks[name] = order.index("hsu") + 1
-        parts.append(f"`{name}`: Hsu's law scores {_mm(scores['hsu'])}, rank {ranks[name]} of 8; the worst is {_name(order[-1])} ({_mm(scores[order[-1]])})")
+        parts.append(
+            f"`{name}`: Hsu's law scores {_score(tables[name], scores, 'hsu')}, rank {ranks[name]} of 8; the worst is "
+            f"{_name(order[-1])} ({_score(tables[name], scores, order[-1])})"
+        )
     worst = [n for n, r in ranks.items() if r == 8]
     if len(worst) == len(ranks):
         verdict = "reproduced"
@@ -295,12 +315,13 @@ def _noise_sensitivity(study: dict) -> Optional[Claim]:
     )
 
 
-def _ordering(study: dict) -> Claim:
+def _ordering(tables: dict, names: Sequence[str]) -> Claim:
     paper = paper_scores()
-    rhos = {name: spearman(law_scores(study["tables"][name]), paper) for name in ("hydraulic", "identified-ls", "identified-consistent")}
-    velocity = {name: max(law_scores(study["tables"][name])[l] for l in GROUPS["velocity"]) for name in rhos}
+    rhos = {name: spearman(law_scores(tables[name]), paper) for name in names}
     text = ", ".join(f"`{n}` {rho:+.2f}" for n, rho in rhos.items())
-    vel_text = ", ".join(f"`{n}` at most {_mm(v)}" for n, v in velocity.items())
+    vel_text = "; ".join(
+        f"`{n}` " + ", ".join(f"{NUMBER[l]}) {_score(tables[n], law_scores(tables[n]), l)}" for l in GROUPS["velocity"]) for n in names
+    )
     verdict = "reproduced" if min(rhos.values()) > 0.7 else ("partly reproduced" if max(rhos.values()) > 0.3 else "not reproduced")
     return Claim(
         key="ordering",
@@ -312,16 +333,130 @@ def _ordering(study: dict) -> Claim:
     )
 
 
+def _velocity_gain(study: dict) -> Optional[Claim]:
+    """What stops each law's gains at its tuned optimum on the default arm: for the velocity laws, a constraint
+    (the effort budget: chatter from amplified noise; the gain margin: stability) or the search range."""
+    tuned = study.get("tuned", {})
+    names = [n for n in TUNED if n in tuned]
+    if not names:
+        return None
+    parts, bounded = [], {}
+    for name in names:
+        tuning = tuned[name]["tuning"]
+        for law in GROUPS["velocity"]:
+            t = tuning[law]
+            # No feasible gains anywhere in the range: the constraints bound it everywhere.
+            bounded[(name, law)] = t["gains"] is None or (bool(t["binding"]) and t["on_edge"].get("kp") != "upper")
+        text = []
+        for law in LAWS:
+            t = tuning[law]
+            if t["gains"] is None:
+                text.append(f"{NUMBER[law]} no gains met the constraints")
+                continue
+            why = ", ".join(t["binding"]) or "no constraint"
+            edge = " (K_p at the top of its range)" if t["on_edge"].get("kp") == "upper" else ""
+            text.append(f"{NUMBER[law]} {why}{edge}")
+        parts.append(f"`{name}`: " + "; ".join(text))
+    share = sum(bounded.values()) / len(bounded)
+    verdict = "reproduced" if share == 1.0 else ("partly reproduced" if share > 0 else "not reproduced")
+    return Claim(
+        key="velocity_gain",
+        title="The velocity laws are limited by how high their gain can go",
+        paper='"the velocity based controllers could not realize a higher task gain due to too high velocity gains and also noise in the velocity measurements" (Sec. V).',
+        measured=(
+            "What the trials that scored better than each law's tuned optimum broke (the binding constraint), per law: "
+            + ". ".join(parts) + "."
+        ),
+        verdict=verdict,
+        bounded={f"{n}/{l}": v for (n, l), v in bounded.items()},
+    )
+
+
+def _tuned_null_space(study: dict) -> Optional[Claim]:
+    """Null-space drift at tuned gains (held-out seeds) of the laws that premultiply by M against their pairs."""
+    tuned = study.get("tuned", {})
+    names = [n for n in TUNED if n in tuned]
+    if not names:
+        return None
+    parts, ratios = [], {}
+    for name in names:
+        cells = tuned[name]["tuned"]["cells"]
+        drift = {}
+        for law in LAWS:
+            medians = [] if cells[law] is None else [cell(records, "null_space_drift")["median"] for records in cells[law].values()]
+            drift[law] = float(np.median(medians)) if medians and None not in medians else None
+        ratios[name] = {f"{a}/{b}": (None if None in (drift[a], drift[b]) else _ratio(drift[a], drift[b])) for a, b in M_PAIRS}
+        fmt = lambda l: f"{_name(l)} " + ("—" if drift[l] is None else f"{drift[l]:.3f}")  # noqa: E731
+        parts.append(f"`{name}`: with M " + ", ".join(fmt(l) for l in M_PREMULTIPLIED) + "; without " + ", ".join(fmt(l) for l in ("acc2", "dyn1", "khatib")) + " rad")
+    values = [r for rs in ratios.values() for r in rs.values()]
+    larger = [r is not None and r > 3.0 for r in values]
+    verdict = "reproduced" if all(larger) else ("partly reproduced" if any(larger) else "not reproduced")
+    return Claim(
+        key="null_space",
+        title="Premultiplying the null-space term by M gives strange null-space motion",
+        paper="Laws 3, 4 and 8 showed strange null-space movement, most likely from an inaccurate M (Sec. V).",
+        measured="Median null-space drift |q(end) - q(start)| at tuned gains, held-out seeds (median over speeds): " + "; ".join(parts) + ".",
+        verdict=verdict,
+        ratios=ratios,
+    )
+
+
+def _tuned_skew(study: dict) -> Optional[Claim]:
+    """The skew of the slow figure-8 at tuned gains (first held-out seed), per group."""
+    tuned = study.get("tuned", {})
+    names = [n for n in TUNED if n in tuned]
+    if not names:
+        return None
+    parts, wins = [], []
+    for name in names:
+        paths = tuned[name]["paths"]
+        skew = {law: None if paths[law] is None else paths[law]["skew"] for law in LAWS}
+        groups = {g: (None if any(skew[l] is None for l in laws) else float(np.mean([skew[l] for l in laws]))) for g, laws in GROUPS.items()}
+        wins.append(groups["torque"] is not None and all(groups[o] is None or groups["torque"] > groups[o] for o in ("velocity", "acceleration")))
+        parts.append(f"`{name}`: " + ", ".join(f"{g} {'—' if v is None else f'{v:.3f}'}" for g, v in groups.items()))
+    verdict = "reproduced" if all(wins) else ("partly reproduced" if any(wins) else "not reproduced")
+    return Claim(
+        key="skew",
+        title="The torque-based laws skew the figure-8",
+        paper='"In torque based control (controllers 6-8), we observed a slightly skewed figure 8 pattern" (Sec. V).',
+        measured="Skew of the slow figure-8 at tuned gains (first held-out seed), mean per group: " + "; ".join(parts) + ".",
+        verdict=verdict,
+    )
+
+
+def tuned_tables(study: dict) -> dict:
+    """The tuned Table I of each setup (held-out seeds), by setup key."""
+    return {key: setup["tuned"] for key, setup in study.get("tuned", {}).items()}
+
+
+def check_tuned_claims(study: dict) -> list:
+    """The paper's conclusions checked again with every law at its own tuned gains (the setups on the default
+    arm), in the order of :func:`check_claims`; keys as there, plus ``velocity_gain``."""
+    tables = tuned_tables(study)
+    names = [n for n in TUNED if n in tables]
+    if not names:
+        return []
+    claims = [
+        _law5_best(tables, names),
+        _hsu_hardest(tables, names),
+        _tuned_skew(study),
+        _tuned_null_space(study),
+        _velocity_gain(study),
+        _ordering(tables, names),
+    ]
+    return [c for c in claims if c is not None]
+
+
 def check_claims(study: dict) -> list:
     """Every checked conclusion, in the order the report discusses them."""
     claims = [
         _exact_model(study),
-        _law5_best(study),
-        _hsu_hardest(study),
+        _law5_best(study["tables"], IMPERFECT),
+        _hsu_hardest(study["tables"], IMPERFECT),
         _skewed_figure8(study),
         _null_space(study),
         _model_sensitivity(study),
         _noise_sensitivity(study),
-        _ordering(study),
+        _ordering(study["tables"], IMPERFECT),
     ]
     return [c for c in claims if c is not None]

@@ -8,6 +8,7 @@ from typing import Optional
 
 from ..sim import LAWS, PAPER_PERIODS
 from .claims import NUMBER, cell, law_scores, paper_order, ranking, sweep_cell
+from .document_tuned import arms_section, maps_section, tuned_answer, tuned_section
 from .study import PAPER_TABLE_I, TABLE_CONDITIONS
 
 __all__ = ["COMMAND", "render"]
@@ -437,7 +438,12 @@ def _answer(study: dict) -> str:
     return text
 
 
-def render(study: dict, claims: list, figures: dict, *, quick: bool) -> str:
+def _map_mechanism(name: str, regime: dict) -> str:
+    """The mechanism that moves the boundary of a map, as far as its cells show it."""
+    return ""
+
+
+def render(study: dict, claims: list, figures: dict, *, quick: bool, tuned_claims: list = ()) -> str:
     """The whole report as Markdown (figures linked relative to the report)."""
     s = study["settings"]
     setup = study["setup"]
@@ -462,10 +468,15 @@ def render(study: dict, claims: list, figures: dict, *, quick: bool) -> str:
         "arm, and why? The eight laws of the paper track a figure-8 with the simulated 7-DOF hydraulic arm under "
         "conditions from ideal to identified models, and each of the paper's conclusions is checked against the numbers.\n\n"
     )
-    w("## Summary\n\n| the paper's conclusion | here |\n|---|---|\n")
+    tuned_verdicts = {c["key"]: c["verdict"] for c in tuned_claims}
+    w("## Summary\n\n| the paper's conclusion | default gains | each law at its tuned gains |\n|---|---|---|\n")
     for c in claims:
-        w(f"| {c['title']} | **{c['verdict']}** |\n")
-    w("\n" + _answer(study))
+        tuned = tuned_verdicts.pop(c["key"], None)
+        w(f"| {c['title']} | **{c['verdict']}** | {'—' if tuned is None else f'**{tuned}**'} |\n")
+    for c in tuned_claims:
+        if c["key"] in tuned_verdicts:
+            w(f"| {c['title']} | — | **{c['verdict']}** |\n")
+    w("\n" + _answer(study) + tuned_answer(study))
     w("The evidence for each verdict is in the [Discussion](#discussion).\n\n")
 
     w("## Setup\n\n")
@@ -496,6 +507,10 @@ def render(study: dict, claims: list, figures: dict, *, quick: bool) -> str:
     w("\n" + _limits_text(study["tables"]))
     w(f"\nThe paper's ranking (same scoring), best first: {paper_order()}.\n\n![Table I]({'figures/' + figures['table']})\n\n")
 
+    if study.get("tuned"):
+        w(tuned_section(study, list(tuned_claims)) + arms_section(study))
+    if study.get("maps"):
+        w(maps_section(study, figures, {name: _map_mechanism(name, regime) for name, regime in study["maps"].items()}))
     w("## Figures 2 and 3\n\n")
     w("The paper's Figs. 2 and 3 show the end-point paths of the slow and the fast figure-8 on the real robot; here the same plots from the simulation (seed 1), grouped like the paper's panels.\n\n")
     for name in s["figure_conditions"]:

@@ -13,6 +13,7 @@ import numpy as np
 from ..analysis import _figure_class, _GROUP_TITLES, error_figure, figure8_figure
 from ..sim import LAW_GROUPS, LAWS, PAPER_PERIODS
 from .claims import NUMBER, cell, sweep_cell
+from .maps import tick_label
 from .study import PAPER_TABLE_I, TABLE_CONDITIONS
 
 __all__ = ["draw_figures"]
@@ -115,6 +116,35 @@ def _posture_figure(results: list, path: Path, title: str) -> str:
     return _save(fig, path)
 
 
+def _map_figure(regime: dict, path: Path) -> str:
+    """A regime map: per cell the law with the lowest held-out score (colour, number) and its margin over the
+    runner-up (the runner-up's score over the winner's), among all laws (left) and among laws 3-8 (right)."""
+    from matplotlib.colors import ListedColormap
+
+    x, y, grid = regime["x"], regime["y"], regime["cells"]
+    fig = _figure_class()(figsize=(12.0, 5.2), layout="constrained")
+    axes = fig.subplots(1, 2)
+    colours = ListedColormap([f"C{i}" for i in range(len(LAWS))])
+    for ax, key, title in ((axes[0], None, "winner among all eight laws"), (axes[1], "model_based", "winner among laws 3-8")):
+        index = np.full((len(y["values"]), len(x["values"])), np.nan)
+        for i, column in enumerate(grid):
+            for j, c in enumerate(column):
+                w = c if key is None else c[key]
+                if w["winner"] is not None:
+                    index[j, i] = LAWS.index(w["winner"])
+                margin = "" if w["margin"] is None else f"\nx{w['margin']:.2f}"
+                label = "none" if w["winner"] is None else f"{NUMBER[w['winner']]}) {w['winner']}{margin}"
+                ax.text(i, j, label, ha="center", va="center", fontsize="small", color="white" if w["winner"] is not None else "black")
+        ax.imshow(index, origin="lower", cmap=colours, vmin=-0.5, vmax=len(LAWS) - 0.5, aspect="auto")
+        ax.set_xticks(range(len(x["values"])), [tick_label(v, x["name"]) for v in x["values"]])
+        ax.set_yticks(range(len(y["values"])), [tick_label(v, y["name"]) for v in y["values"]])
+        ax.set_xlabel(x["label"])
+        ax.set_ylabel(y["label"])
+        ax.set_title(title, fontsize="medium")
+    fig.suptitle(f"Regime map: {regime['title']} (each law re-tuned per cell; x: runner-up's score over the winner's)")
+    return _save(fig, path)
+
+
 def draw_figures(study: dict, runs: dict, directory: Path) -> dict:
     """Draws every figure into ``directory``; returns their file names by key."""
     directory.mkdir(parents=True, exist_ok=True)
@@ -135,4 +165,6 @@ def draw_figures(study: dict, runs: dict, directory: Path) -> dict:
         file = directory / f"contact_{scenario}.png"
         error_figure(runs[("contact", scenario)], None, title=f"Task error, {scenario} scenario ({study['settings']['contact_period']:g} s figure-8)").savefig(file, dpi=_DPI)
         names[f"contact_{scenario}"] = file.name
+    for name, regime in study.get("maps", {}).items():
+        names[f"map_{name}"] = _map_figure(regime, directory / f"map_{name}.png")
     return names

@@ -2,17 +2,21 @@
 ``data/study.json``); nothing here draws or writes text.
 
 :class:`StudySettings` holds every choice the report makes beyond the library's defaults (seeds, the swept
-values, the contact scenarios); :data:`FULL` is the committed report's, :data:`QUICK` the test suite's.
+values, the contact scenarios, the tuning budgets and the maps); :data:`SCALES` names them: ``committed`` (the
+committed report's, :data:`COMMITTED`, within 30 minutes on 2 cores), ``quick`` (the test suite's, :data:`QUICK`) and
+``full`` (finer grids, more seeds and trials, :data:`FULL`: for a cluster).
 """
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import dataclasses
 import json
 import os
 import platform
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Optional
 
 import numpy as np
@@ -21,8 +25,9 @@ from .. import _native
 from ..dynamics import crba
 from ..sim import LAWS, PAPER_PERIODS, _default_robot, condition, default_gains, figure8, simulate, table
 from ..sweeps import sweep
+from .maps import MapAxis, RegimeMap
 
-__all__ = ["FULL", "QUICK", "PAPER_TABLE_I", "SweepAxis", "StudySettings", "run_study"]
+__all__ = ["COMMITTED", "FULL", "QUICK", "SCALES", "PAPER_TABLE_I", "SweepAxis", "StudySettings", "run_study"]
 
 #: The paper's Table I: RMS task error (m) measured on the Sarcos Master Arm, per law (paper order) at the
 #: slow (8 s), medium (4 s) and fast (2 s) figure-8.
@@ -77,6 +82,26 @@ def _sweep_axes(model_error, valve_lag, sensor_noise, control_rate, friction) ->
     )
 
 
+def _regime_maps(model_error, velocity_noise, friction, valve_lag, control_rate, vision_rate) -> tuple:
+    return (
+        RegimeMap(
+            "model_noise", "inertial model error x joint velocity noise",
+            MapAxis("model_error", "inertial model error (relative)", tuple(model_error)),
+            MapAxis("velocity_noise", "joint velocity noise (rad/s)", tuple(velocity_noise)),
+        ),
+        RegimeMap(
+            "friction_valve", "unmodelled friction x valve time constant",
+            MapAxis("friction", "joint friction (x the URDF's, unknown to the controllers)", tuple(friction)),
+            MapAxis("valve_lag", "valve time constant (s)", tuple(valve_lag)),
+        ),
+        RegimeMap(
+            "rates", "control rate x task-feedback rate",
+            MapAxis("control_rate", "control rate (Hz)", tuple(control_rate)),
+            MapAxis("vision_rate", "task feedback (Hz of the camera; 0: joint encoders)", tuple(vision_rate)),
+        ),
+    )
+
+
 @dataclass(frozen=True)
 class StudySettings:
     """Every choice of the report beyond the library's defaults. The defaults are the committed report's."""
@@ -108,15 +133,40 @@ class StudySettings:
     identification: dict = field(default_factory=dict)
     #: Worker threads of the sweeps (``None``: one per CPU).
     workers: Optional[int] = None
+    #: Table I at tuned gains (:mod:`.tuned`): the (robot, condition) setups, the tuner's budget per law, its
+    #: training seeds, the held-out seeds the tables are scored on, the speeds, the optimiser's seed.
+    tuned_setups: tuple = (
+        ("sarcos", "hydraulic"),
+        ("sarcos", "identified-consistent"),
+        ("sarcos", "sarcos"),
+        ("panda", "hydraulic"),
+        ("iiwa", "hydraulic"),
+    )
+    tune_trials: int = 24
+    tune_train_seeds: tuple = (1, 2, 3)
+    tune_heldout_seeds: tuple = (101, 102, 103)
+    tune_periods: tuple = PAPER_PERIODS
+    tune_seed: int = 0
+    #: The regime maps (:mod:`.maps`), the budget per law and cell, their seeds and speed.
+    maps: tuple = field(default_factory=lambda: _regime_maps(
+        model_error=(0.0, 0.1, 0.2, 0.4), velocity_noise=(0.0, 0.01, 0.03, 0.1),
+        friction=(0.0, 1.0, 2.0, 4.0), valve_lag=(0.0, 0.005, 0.01, 0.02),
+        control_rate=(250.0, 500.0, 1000.0, 2000.0), vision_rate=(0.0, 240.0, 120.0, 60.0),
+    ))
+    map_trials: int = 8
+    map_train_seeds: tuple = (1, 2)
+    map_heldout_seeds: tuple = (101, 102)
+    map_period: float = 2.0
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
         d["sweeps"] = [dataclasses.asdict(s) for s in self.sweeps]
+        d["maps"] = [dataclasses.asdict(m) for m in self.maps]
         return d
 
 
 #: The committed report's settings.
-FULL = StudySettings()
+COMMITTED = StudySettings()
 
 #: The test suite's reduced study: one seed, two or three points per sweep, a shorter identification. It runs
 #: every stage of the full one.
@@ -126,7 +176,41 @@ QUICK = StudySettings(
     sweeps=_sweep_axes(model_error=(0.0, 0.2), valve_lag=(0.0, 0.02), sensor_noise=(1.0, 30.0), control_rate=(250.0, 1000.0), friction=(0.0, 1.0)),
     figure_conditions=("hydraulic",),
     identification={"data": {"duration": 10.0}, "excitation": {"candidates": 4}},
+    tune_trials=2,
+    tune_train_seeds=(1,),
+    tune_heldout_seeds=(101,),
+    tune_periods=(2.0,),
+    maps=_regime_maps(
+        model_error=(0.0, 0.4), velocity_noise=(0.01, 0.1), friction=(0.0, 4.0), valve_lag=(0.0, 0.02),
+        control_rate=(250.0, 1000.0), vision_rate=(0.0, 60.0),
+    ),
+    map_trials=2,
+    map_train_seeds=(1,),
+    map_heldout_seeds=(101,),
 )
+
+#: The study at cluster scale (``--scale full``): more seeds, finer sweeps and maps, the tuner's full budget.
+FULL = StudySettings(
+    table_seeds=tuple(range(1, 11)),
+    sweep_seeds=tuple(range(1, 11)),
+    tune_trials=60,
+    tune_train_seeds=(1, 2, 3, 4, 5),
+    tune_heldout_seeds=tuple(range(101, 111)),
+    maps=_regime_maps(
+        model_error=(0.0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5),
+        velocity_noise=(0.0, 0.003, 0.01, 0.02, 0.03, 0.05, 0.1, 0.2),
+        friction=(0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0),
+        valve_lag=(0.0, 0.0025, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03),
+        control_rate=(200.0, 250.0, 400.0, 500.0, 1000.0, 2000.0),
+        vision_rate=(0.0, 500.0, 240.0, 120.0, 60.0, 30.0),
+    ),
+    map_trials=16,
+    map_train_seeds=(1, 2, 3),
+    map_heldout_seeds=(101, 102, 103),
+)
+
+#: The settings by ``--scale`` name.
+SCALES = {"committed": COMMITTED, "quick": QUICK, "full": FULL}
 
 
 #: The metrics the report keeps of every run.
@@ -273,14 +357,28 @@ def _identification(settings: StudySettings, robot, _runs: dict) -> dict:
     return json.loads(_native.identification_summary(robot, json.dumps(ident, allow_nan=False), 4.0))
 
 
-def run_study(settings: StudySettings = FULL, *, progress=None) -> tuple:
+def _run_stages(stages, settings, robot, runs: dict, study: dict, say) -> None:
+    for key, what, stage in stages:
+        say(what)
+        t0 = time.perf_counter()
+        study[key] = stage(settings, robot, runs)
+        study["timing"][key] = time.perf_counter() - t0
+
+
+def run_study(settings: StudySettings = COMMITTED, *, progress=None, work=None, executor=None) -> tuple:
     """Runs every experiment of the report on the bundled arm. Returns ``(study, runs)``: the results as plain
     data (JSON-ready), and the :class:`~taskspace.SimResult` objects of the plotted runs keyed by
     ``("figure", condition, period)`` and ``("contact", scenario)``. ``progress(stage)`` is called before each
-    stage."""
+    stage. ``work``: a directory for the tuning journals and the held-out runs, from which an interrupted study
+    resumes (``None``: nothing kept). ``executor``: where the runs of the tuner and the maps go (any
+    ``concurrent.futures.Executor``, e.g. a Dask client's; default a local thread pool of ``settings.workers``)."""
+    from .maps import run_maps
+    from .tuned import run_setups
+
     robot = _default_robot()
     say = progress or (lambda _stage: None)
     started = time.perf_counter()
+    work = None if work is None else Path(work)
     stages = [
         ("tables", "Table I under each condition and seed", _tables),
         ("sweeps", "sensitivity sweeps", _sweeps),
@@ -288,14 +386,19 @@ def run_study(settings: StudySettings = FULL, *, progress=None) -> tuple:
         ("contact", "obstacle and push", _contact),
         ("identification", "identification", _identification),
         ("mechanisms", "runs with single terms switched off", _mechanisms),
+        ("tuned", "Table I at tuned gains", lambda st, _r, _runs: run_setups(st, work=work, executor=executor, say=say)),
+        ("maps", "regime maps", lambda st, _r, _runs: run_maps(st, work=work, executor=executor, say=say)),
     ]
     study: dict = {"settings": settings.to_dict(), "timing": {}}
     runs: dict = {}
-    for key, what, stage in stages:
-        say(what)
-        t0 = time.perf_counter()
-        study[key] = stage(settings, robot, runs)
-        study["timing"][key] = time.perf_counter() - t0
+    own_executor = executor is None
+    if own_executor:
+        executor = cf.ThreadPoolExecutor(max_workers=settings.workers or os.cpu_count() or 1)
+    try:
+        _run_stages(stages, settings, robot, runs, study, say)
+    finally:
+        if own_executor:
+            executor.shutdown(wait=True, cancel_futures=True)
     study["timing"]["total"] = time.perf_counter() - started
     model = robot.model
     study["setup"] = {

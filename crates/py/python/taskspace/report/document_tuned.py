@@ -1,0 +1,268 @@
+"""The Markdown of the fair comparison: Table I with each law at its own tuned gains, the other arms, the regime
+maps, and the answer they give. Numbers come only from the study (``study["tuned"]``, ``study["maps"]``)."""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+from ..sim import LAWS
+from ..tune import EFFORT_BOUND, GAIN_MARGIN
+from .claims import NUMBER, TUNED, cell, law_scores, paper_scores, ranking, spearman
+from .maps import tick_label
+from .study import PAPER_TABLE_I
+
+__all__ = ["arms_section", "maps_section", "tuned_answer", "tuned_section"]
+
+_SPEEDS = {8.0: "slow (8 s)", 4.0: "medium (4 s)", 2.0: "fast (2 s)"}
+_HEADER = "| gains, speed | " + " | ".join(f"{NUMBER[l]}) {l}" for l in LAWS) + " |\n|---|" + "---|" * len(LAWS) + "\n"
+
+
+def _mm(x: Optional[float], digits: int = 2) -> str:
+    return "—" if x is None else f"{1e3 * x:.{digits}f}"
+
+
+def _cell_text(records: Optional[list], digits: int = 2) -> str:
+    if records is None:
+        return "no feasible gains"
+    c = cell(records)
+    if c["median"] is None:
+        return f"diverged ({c['diverged']}/{c['runs']})"
+    text = _mm(c["median"], digits)
+    if c["runs"] > 1:
+        text += f" [{_mm(c['min'], digits)}–{_mm(c['max'], digits)}]"
+    if c["diverged"]:
+        text += f", {c['diverged']}/{c['runs']} diverged"
+    return text
+
+
+def _order(scores: dict) -> str:
+    return ", ".join(str(NUMBER[law]) for law in ranking(scores))
+
+
+def _table(setup: dict, periods, paper: bool) -> str:
+    """Default and tuned gains on the held-out seeds, per speed (and the paper's Table I above them)."""
+    rows = ""
+    if paper:
+        rows += "".join(f"| paper, {_SPEEDS.get(p, f'{p:g} s')} | " + " | ".join(f"{1e3 * v:.1f}" for v in PAPER_TABLE_I[p]) + " |\n" for p in periods if p in PAPER_TABLE_I)
+    for kind in ("default", "tuned"):
+        for p in periods:
+            cells = setup[kind]["cells"]
+            rows += f"| {kind}, {_SPEEDS.get(p, f'{p:g} s')} | " + " | ".join(_cell_text(None if cells[l] is None else cells[l][str(p)]) for l in LAWS) + " |\n"
+    return _HEADER + rows
+
+
+def _rankings(setup: dict) -> str:
+    paper = paper_scores()
+    parts = []
+    for kind in ("default", "tuned"):
+        scores = law_scores(setup[kind])
+        parts.append(f"{kind} gains {_order(scores)} (Spearman with the paper's {spearman(scores, paper):+.2f})")
+    return "Ranked by the mean over the speeds of the medians, best first: " + "; ".join(parts) + f"; the paper's {_order(paper)}."
+
+
+def _gains_table(setup: dict) -> str:
+    """The tuned point of each law, what bound it, and its training score against the default gains'."""
+    head = "| law | K_p | K_d / 2√K_p | joint scale | α | K_N | training score (mm): tuned / default | binding constraint | on the range's edge |\n|---|---|---|---|---|---|---|---|---|\n"
+    rows = ""
+    for law in LAWS:
+        t = setup["tuning"][law]
+        default = _mm(t["default_train_score"], 3) + ("" if t["default_feasible"] else " (infeasible)")
+        if t["gains"] is None:
+            broken = ", ".join(t["broken"])
+            rows += f"| {NUMBER[law]}) {law} | — | — | — | — | — | none feasible / {default} | every trial broke one; the least violating {broken} | — |\n"
+            continue
+        p = t["params"]
+        fmt = lambda k: "—" if k not in p else f"{p[k]:.3g}"  # noqa: E731
+        binding = ", ".join(f"{k} ({v})" for k, v in t["binding"].items()) or "none"
+        edge = ", ".join(f"{k} {v}" for k, v in t["on_edge"].items()) or "—"
+        rows += (
+            f"| {NUMBER[law]}) {law} | {fmt('kp')} | {fmt('kd_ratio')} | {fmt('joint_scale')} | {fmt('alpha')} | {fmt('kn')} | "
+            f"{_mm(t['train_score'], 3)} / {default} | {binding} | {edge} |\n"
+        )
+    return head + rows
+
+
+def _procedure(study: dict) -> str:
+    s = study["settings"]
+    return (
+        f"Every law is tuned by the same procedure (`taskspace.tune`): {s['tune_trials']} trials of Optuna's TPE "
+        f"(seed {s['tune_seed']}) over only the gains it uses, the first trial its default gains; the score is the "
+        f"median over the training seeds {_list(s['tune_train_seeds'])} of the mean over the speeds "
+        f"{_list(s['tune_periods'])} s of the RMS error, under the same constraints for every law: no training run "
+        f"diverges, none diverges with every feedback gain x{GAIN_MARGIN:g} (gain margin), and no joint's commanded "
+        f"torque above 20 Hz exceeds {EFFORT_BOUND:g} of its effort limit (RMS; the effort budget, which stops chatter "
+        f"from amplified noise). The tables are the runs on the held-out seeds {_list(s['tune_heldout_seeds'])}, "
+        "which the tuner never saw, at the tuned and at the default gains: median [min–max] over the seeds, RMS task "
+        "error in mm. Under an identified condition the model is identified once, with the condition's own "
+        "identification seed, for tuning and held-out runs alike (as on a real arm); the seeds draw the noise.\n\n"
+    )
+
+
+def _list(values) -> str:
+    return ", ".join(f"{v:g}" for v in values)
+
+
+def tuned_section(study: dict, tuned_claims: list) -> str:
+    """``## Table I at tuned gains``: the default arm's setups, what bound each law, the conclusions re-checked."""
+    tuned = study["tuned"]
+    out = ["## Table I at tuned gains\n\n", _procedure(study)]
+    for name in TUNED:
+        if name not in tuned:
+            continue
+        setup = tuned[name]
+        out.append(f"### `{name}`\n\n")
+        out.append(_table(setup, study["settings"]["tune_periods"], paper=True))
+        out.append("\n" + _rankings(setup) + "\n\n")
+        out.append(_gains_table(setup) + "\n")
+    out.append("### The paper's conclusions at tuned gains\n\n")
+    for c in tuned_claims:
+        out.append(f"- **{c['title']}**: {c['verdict']}. {c['measured']}\n")
+    out.append("\n")
+    return "".join(out)
+
+
+def arms_section(study: dict) -> str:
+    """``## Other arms``: the tuned Table I of every setup off the default arm, and whether the ranking moves."""
+    tuned = study["tuned"]
+    others = [k for k in tuned if "/" in k]
+    if not others:
+        return ""
+    out = ["## Other arms\n\n", "The same tuning and held-out scoring on the bundled Panda and iiwa (each with its own derived default gains, rest posture and figure-8 plane).\n\n"]
+    reference = law_scores(tuned["hydraulic"]["tuned"]) if "hydraulic" in tuned else None
+    for key in others:
+        setup = tuned[key]
+        out.append(f"### {setup['robot_name']}, `{setup['condition']['name']}`\n\n")
+        out.append(_table(setup, study["settings"]["tune_periods"], paper=False))
+        out.append("\n" + _rankings(setup))
+        if reference is not None and setup["condition"]["name"] == "hydraulic":
+            rho = spearman(law_scores(setup["tuned"]), reference)
+            out.append(f" Spearman of its tuned ranking with the default arm's under `hydraulic`: {rho:+.2f}.")
+        out.append("\n\n" + _gains_table(setup) + "\n")
+    return "".join(out)
+
+
+def _map_table(regime: dict) -> str:
+    x, y = regime["x"], regime["y"]
+    head = f"| {y['label']} \\ {x['label']} | " + " | ".join(tick_label(v, x["name"]) for v in x["values"]) + " |\n|---|" + "---|" * len(x["values"]) + "\n"
+    rows = ""
+    for j in reversed(range(len(y["values"]))):
+        cells = []
+        for i in range(len(x["values"])):
+            c = regime["cells"][i][j]
+            if c["winner"] is None:
+                cells.append("no law met the constraints")
+                continue
+            text = f"{NUMBER[c['winner']]} ({_mm(c['laws'][c['winner']]['score'])}"
+            text += ")" if c["margin"] is None else f", x{c['margin']:.2f} over {NUMBER[c['runner_up']]})"
+            mb = c["model_based"]
+            if mb["winner"] is not None and mb["winner"] != c["winner"]:
+                text += f"; 3-8: {NUMBER[mb['winner']]} ({_mm(c['laws'][mb['winner']]['score'])})"
+            cells.append(text)
+        rows += f"| {tick_label(y['values'][j], y['name'])} | " + " | ".join(cells) + " |\n"
+    return head + rows
+
+
+def _velocity_cells(regime: dict) -> list:
+    """The cells whose winner is one of laws 3-8, as ``(x value, y value, winner)``."""
+    out = []
+    for i, column in enumerate(regime["cells"]):
+        for j, c in enumerate(column):
+            if c["winner"] is not None and c["winner"] not in LAWS[:2]:
+                out.append((regime["x"]["values"][i], regime["y"]["values"][j], c["winner"]))
+    return out
+
+
+def _map_reading(regime: dict) -> str:
+    """Which way the winner moves along each axis: the winners of the first and last row and column."""
+    x, y, grid = regime["x"], regime["y"], regime["cells"]
+    def winners_along(cells) -> str:
+        names = [("none" if c["winner"] is None else str(NUMBER[c["winner"]])) for c in cells]
+        return " → ".join(names)
+    parts = []
+    for j in (0, len(y["values"]) - 1):
+        parts.append(f"at {y['label']} {tick_label(y['values'][j], y['name'])}, along {x['label']}: {winners_along([grid[i][j] for i in range(len(x['values']))])}")
+    for i in (0, len(x["values"]) - 1):
+        parts.append(f"at {x['label']} {tick_label(x['values'][i], x['name'])}, along {y['label']}: {winners_along(grid[i])}")
+    moved = _velocity_cells(regime)
+    if moved:
+        where = ", ".join(f"({tick_label(a, x['name'])}, {tick_label(b, y['name'])}): {NUMBER[w]}" for a, b, w in moved)
+        tail = f" A model-based law wins in {len(moved)} of {len(x['values']) * len(y['values'])} cells: {where}."
+    else:
+        tail = " The velocity laws 1-2 win every cell where a law met the constraints."
+    return "Winners (law numbers) " + "; ".join(parts) + "." + tail
+
+
+def maps_section(study: dict, figures: dict, readings: dict) -> str:
+    """``## Which law where: regime maps``: per map the figure, the table of winners and its reading.
+    ``readings[name]`` is the paragraph on the mechanism that moves the boundary."""
+    s = study["settings"]
+    out = [
+        "## Which law where: regime maps\n\n",
+        f"Each map varies two imperfections of `{study['maps'][next(iter(study['maps']))]['base']}`. In every cell every law is "
+        f"tuned again, with {s['map_trials']} trials on the training seeds {_list(s['map_train_seeds'])} at the "
+        f"{s['map_period']:g} s figure-8, warm-started from the gains tuned in the cells to its left and below (the "
+        "constraints as above), and scored on the held-out seeds "
+        f"{_list(s['map_heldout_seeds'])}. A cell shows the winner (lowest held-out score), its score in mm and its "
+        "margin: the runner-up's score over the winner's; where the winner is a velocity law, also the best of laws 3-8. "
+        "A law without gains that meet the constraints in a cell cannot win it. The task-feedback axis replaces the "
+        "task position computed from the joint encoders by a camera at that rate, delivering each frame one frame "
+        "later with 0.2 mm noise per axis.\n\n",
+    ]
+    for name, regime in study["maps"].items():
+        out.append(f"### {regime['title']}\n\n![Regime map {name}](figures/{figures['map_' + name]})\n\n")
+        out.append(_map_table(regime) + "\n")
+        out.append(_map_reading(regime) + " " + readings.get(name, "") + "\n\n")
+    return "".join(out)
+
+
+def _best_spearman(study: dict) -> tuple:
+    """The largest Spearman correlation with the paper's ranking over the tuned tables and the map cells."""
+    paper = paper_scores()
+    best = (-math.inf, "")
+    for key, setup in study.get("tuned", {}).items():
+        rho = spearman(law_scores(setup["tuned"]), paper)
+        best = max(best, (rho, f"the tuned Table I under `{key}`"))
+    for name, regime in study.get("maps", {}).items():
+        for i, column in enumerate(regime["cells"]):
+            for j, c in enumerate(column):
+                scores = {law: (math.inf if c["laws"][law]["score"] is None else c["laws"][law]["score"]) for law in LAWS}
+                rho = spearman(scores, paper)
+                where = f"the map cell {regime['x']['label']} {tick_label(regime['x']['values'][i], regime['x']['name'])}, {regime['y']['label']} {tick_label(regime['y']['values'][j], regime['y']['name'])}"
+                best = max(best, (rho, where))
+    return best
+
+
+def tuned_answer(study: dict) -> str:
+    """The paper's question answered at tuned gains, from the data: the best law per setup, where the velocity
+    laws stop winning, and how close any setting comes to the paper's ranking."""
+    tuned = study.get("tuned", {})
+    if not tuned:
+        return ""
+    best = []
+    for key, setup in tuned.items():
+        scores = law_scores(setup["tuned"])
+        order = ranking(scores)
+        first, second = order[0], order[1]
+        margin = scores[second] / scores[first] if math.isfinite(scores[second]) and scores[first] > 0 else None
+        text = f"law {NUMBER[first]} ({first}) under `{key}` ({_mm(scores[first])} mm"
+        text += ")" if margin is None else f", x{margin:.2f} better than law {NUMBER[second]})"
+        best.append(text)
+    out = "**At tuned gains** (each law tuned by the same procedure, scored on held-out seeds), the best is " + "; ".join(best) + ". "
+    moved = {name: _velocity_cells(regime) for name, regime in study.get("maps", {}).items()}
+    if moved:
+        parts = []
+        for name, cells in moved.items():
+            regime = study["maps"][name]
+            n = len(regime["x"]["values"]) * len(regime["y"]["values"])
+            parts.append(f"{len(cells)} of {n} cells of the map {regime['title']}")
+        out += "The velocity laws stop winning (a law of 3-8 wins) in " + ", ".join(parts) + ". "
+    rho, where = _best_spearman(study)
+    if rho > 0.7:
+        out += f"The paper's ranking appears (Spearman {rho:+.2f}) in {where}.\n\n"
+    else:
+        out += (
+            f"The paper's ranking appears under none of the modelled imperfections: the closest is {where} "
+            f"(Spearman {rho:+.2f}).\n\n"
+        )
+    return out

@@ -70,6 +70,7 @@ def build_report(
     from ..analysis import _figure_class  # fails early, before minutes of runs, when matplotlib is missing
 
     _figure_class()
+    given = os.fspath(out)
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise NotADirectoryError(f"report: --out {out} exists and is not a directory")
@@ -89,7 +90,7 @@ def build_report(
         (staged / "data" / "study.json").write_text(json.dumps(study, indent=1, allow_nan=False) + "\n")
         (staged / "data" / "table_i.csv").write_text(_table_csv(study))
         (staged / "data" / "sensitivity.csv").write_text(_sweep_csv(study))
-        (staged / REPORT_FILE).write_text(render(study, claims, figures, quick=quick))
+        (staged / REPORT_FILE).write_text(render(study, claims, figures, quick=quick, out=given))
         out.mkdir(parents=True, exist_ok=True)
         for path in sorted(p for p in staged.rglob("*") if p.is_file()):
             target = out / path.relative_to(staged)

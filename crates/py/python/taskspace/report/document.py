@@ -401,6 +401,11 @@ def _list(values) -> str:
     return ", ".join(f"{v:g}" for v in values)
 
 
+def _seeds(values) -> str:
+    """``seed 1`` or ``seeds 1, 2``."""
+    return ("seed " if len(values) == 1 else "seeds ") + _list(values)
+
+
 def _duration(seconds: float) -> str:
     return f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60:.1f} min"
 
@@ -490,7 +495,7 @@ def render(study: dict, claims: list, figures: dict, *, quick: bool, out: str) -
     )
     w(_settings_table(setup["conditions"]))
     w(
-        f"\nSeeds {_list(s['table_seeds'])}: each seed draws its own model error (or, for the identified conditions, its own "
+        f"\n{_seeds(s['table_seeds']).capitalize()}: each seed draws its own model error (or, for the identified conditions, its own "
         "identification: nominal model, excitation and noise) and its own sensor noise. `ideal` depends on no seed.\n\n"
     )
 
@@ -523,8 +528,8 @@ def render(study: dict, claims: list, figures: dict, *, quick: bool, out: str) -
 
     w("## Sensitivity\n\n")
     w(
-        f"Each sweep varies one setting of `{s['sweep_base']}` at the {s['sweep_period']:g} s figure-8, over seeds "
-        f"{_list(s['sweep_seeds'])}: the inertial model error, the valve time constant, the sensor noise (q and q̇ noise "
+        f"Each sweep varies one setting of `{s['sweep_base']}` at the {s['sweep_period']:g} s figure-8, over "
+        f"{_seeds(s['sweep_seeds'])}: the inertial model error, the valve time constant, the sensor noise (q and q̇ noise "
         "together, as a multiple of the condition's), the control rate (the plant stays at 2 kHz), and the joint "
         "friction that no controller models (as a multiple of the URDF's). "
         "Cells: median RMS error in mm [min–max over seeds].\n\n"

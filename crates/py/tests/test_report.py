@@ -145,6 +145,34 @@ def test_verdicts_follow_the_data(report):
     assert ranking(law_scores(diverged["tables"]["hydraulic"]))[-1] == "vel-int"
 
 
+def test_the_noise_verdict_asks_whether_the_velocity_laws_lost_their_lead(report):
+    _out, _text, study = report
+    hi = max(study["sweeps"]["sensor_noise"]["values"])
+
+    def noise_claim(base, scale):
+        """The claim with the RMS error of every run of the noise sweep at the condition's noise (1) set to
+        ``base(law)`` mm and at ``hi`` to ``scale(law)`` times that."""
+        altered = copy.deepcopy(study)
+        for r in altered["sweeps"]["sensor_noise"]["records"]:
+            r.update(rms_error=1e-3 * base(r["law"]) * (1.0 if r["value"] == 1.0 else scale(r["law"])), diverged_at=None)
+        return next(c for c in check_claims(altered) if c["key"] == "noise_sensitivity")
+
+    velocity = ("vel-int", "vel")
+    # The velocity laws grow most and end up worse than a model-based law.
+    c = noise_claim(lambda law: 10.0, lambda law: 5.0 if law in velocity else 2.0 if law == "acc2" else 3.0)
+    assert c["verdict"] == "reproduced", c
+    assert "law 1 (vel-int), scores 50.00 mm" in c["measured"] and "law 5 (acc2), 20.00 mm" in c["measured"]
+    assert "are no longer the best" in c["measured"]
+    # They grow most but stay the best (the committed report's case).
+    c = noise_claim(lambda law: 1.0 if law in velocity else 20.0, lambda law: 3.0 if law in velocity else 1.0)
+    assert c["verdict"] == f"partly reproduced: the velocity laws grow fastest with noise but remain the best at {hi:g}x", c
+    assert "are still the best" in c["measured"]
+    # Another group grows most.
+    c = noise_claim(lambda law: 10.0, lambda law: 1.5 if law in velocity else 4.0 if law in ("khatib", "dyn1", "dyn2") else 1.0)
+    assert c["verdict"] == "not reproduced", c
+    assert c["key"] == "noise_sensitivity"
+
+
 def test_bad_arguments_fail_before_running(tmp_path, capsys):
     target = tmp_path / "file"
     target.write_text("keep")

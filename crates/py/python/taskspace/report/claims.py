@@ -271,8 +271,10 @@ def _model_sensitivity(study: dict) -> Optional[Claim]:
 
 
 def _noise_sensitivity(study: dict) -> Optional[Claim]:
-    """The paper's remark that velocity noise limited the velocity laws, from the sensor-noise sweep: each
-    group's mean factor of growth of the RMS error from the condition's noise to the largest swept multiple."""
+    """The paper's remark that velocity noise limited the velocity laws, from the sensor-noise sweep: whether at
+    the largest swept multiple of the condition's noise some model-based law beats the best velocity law (the
+    noise has limited them), and each group's mean factor of growth of the RMS error from the condition's noise
+    to that multiple. Reproduced only if both; partly if the velocity laws grow fastest but still win."""
     sweep = study["sweeps"].get("sensor_noise")
     if sweep is None or 1.0 not in sweep["values"] or max(sweep["values"]) <= 1.0:
         return None
@@ -284,15 +286,37 @@ def _noise_sensitivity(study: dict) -> Optional[Claim]:
     groups = {g: math.inf if any(factor[l] is None or math.isinf(factor[l]) for l in laws) else float(np.mean([factor[l] for l in laws])) for g, laws in GROUPS.items()}
     text = ", ".join(f"{g} x{v:.2f}" if math.isfinite(v) else f"{g}: a run diverged" for g, v in groups.items())
     most = max(groups, key=groups.get)
-    verdict = "reproduced" if most == "velocity" else "not reproduced"
+    at_hi = {}
+    for law in LAWS:
+        c = sweep_cell(sweep, law, hi)
+        at_hi[law] = math.inf if c["median"] is None or c["diverged"] else c["median"]
+    best_velocity = min(GROUPS["velocity"], key=lambda l: (at_hi[l], NUMBER[l]))
+    best_model = min(LAWS[2:], key=lambda l: (at_hi[l], NUMBER[l]))
+    beaten = at_hi[best_model] < at_hi[best_velocity]
+    if most == "velocity" and beaten:
+        verdict = "reproduced"
+    elif most == "velocity":
+        verdict = f"partly reproduced: the velocity laws grow fastest with noise but remain the best at {hi:g}x"
+    else:
+        verdict = "not reproduced"
     return Claim(
         key="noise_sensitivity",
         title="Sensor noise limits the velocity laws",
         paper='The velocity laws could not take a higher task gain "due to too high velocity gains and also noise in the velocity measurements" (Sec. V).',
-        measured=f"Mean growth factor of the RMS error from the condition's noise to {hi:g} times it (same gains, fast figure-8), by group: {text}.",
+        measured=(
+            f"Mean growth factor of the RMS error from the condition's noise to {hi:g} times it (same gains, fast figure-8), by group: {text}. "
+            f"At {hi:g} times the noise the best velocity law, {_name(best_velocity)}, scores {_mm(at_hi[best_velocity])} (median over the seeds) "
+            f"and the best model-based law, {_name(best_model)}, {_mm(at_hi[best_model])}: the velocity laws "
+            + ("are no longer the best." if beaten else "are still the best.")
+        ),
         verdict=verdict,
         factor={k: (None if v is None or math.isinf(v) else v) for k, v in factor.items()},
+        at_largest_noise={"noise": hi, "best_velocity": [best_velocity, _finite(at_hi[best_velocity])], "best_model_based": [best_model, _finite(at_hi[best_model])]},
     )
+
+
+def _finite(x: float) -> Optional[float]:
+    return x if math.isfinite(x) else None
 
 
 def _ordering(study: dict) -> Claim:

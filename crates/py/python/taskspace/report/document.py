@@ -85,6 +85,22 @@ def _rate_sentence(study: dict) -> str:
     )
 
 
+def _noise_sentence(study: dict) -> str:
+    """The velocity and the model-based laws at the condition's noise and at the largest swept multiple."""
+    sweep = study["sweeps"].get("sensor_noise")
+    if sweep is None or 1.0 not in sweep["values"] or max(sweep["values"]) <= 1.0:
+        return ""
+    hi = max(sweep["values"])
+    ranges = [_sweep_range(study, "sensor_noise", v, laws) for laws in (LAWS[:2], LAWS[2:]) for v in (1.0, hi)]
+    if None in ranges:
+        return ""
+    return (
+        f" In the sensor-noise sweep laws 1-2 score {ranges[0]} at the condition's noise and {ranges[1]} at {hi:g} "
+        f"times it, laws 3-8 {ranges[2]} and {ranges[3]}: how far the noise limits the velocity laws is how close "
+        "their error comes to the others', not only how fast it grows."
+    )
+
+
 def _skew_cause(study: dict) -> str:
     """What the Khatib mechanism runs say about the cause of the skew."""
     runs = {m["label"]: m for m in study["mechanisms"] if m["law"] == "khatib"}
@@ -163,8 +179,7 @@ def _why(key: str, study: dict) -> str:
             "The velocity laws put the measured q and q̇ straight into a stiff joint servo, K_qp (q_r - q) + "
             "K_qd (q̇_r - q̇) (law 2 has the damping only), and (12) differentiates q̇_r, computed from the noisy "
             "measured position, numerically: the noise is amplified by 1/Δt. The model-based laws see the noise "
-            "through the task gains and M. At the condition's noise this costs the velocity laws little; with "
-            "noisier sensors their error grows fastest." + _rate_sentence(study)
+            "through the task gains and M." + _noise_sentence(study) + _rate_sentence(study)
         )
     if key == "model_sensitivity":
         return (

@@ -173,6 +173,30 @@ def test_the_noise_verdict_asks_whether_the_velocity_laws_lost_their_lead(report
     assert c["key"] == "noise_sensitivity"
 
 
+def test_the_contact_tables_show_no_number_where_nothing_was_measured(report):
+    _out, text, study = report
+    push = text.split("**Push**")[1].split("\n\n")[1]
+    assert "contact force" not in push.splitlines()[0], "no contact body in the push scenario"
+    assert "No obstacle here: the push is a force on the centre of mass" in text
+    for law, r in study["contact"]["push"]["runs"].items():
+        row = next(line for line in push.splitlines() if line.startswith(f"| {ts.LAWS.index(law) + 1}) {law} |"))
+        recovery = r["contact"]["recovery_time"]
+        assert row.split(" | ")[3] == ("none needed" if recovery == 0.0 else "never" if recovery is None else f"{recovery:.3f}"), row
+    # A law that never touches the obstacle.
+    missed = copy.deepcopy(study)
+    missed["contact"]["obstacle"]["runs"]["khatib"]["contact"].update(disturbed=False, peak_contact_force=0.0, recovery_time=0.0)
+    obstacle = rendered(missed).split("**Obstacle**")[1].split("**Push**")[0]
+    row = next(line for line in obstacle.splitlines() if line.startswith("| 6) khatib |"))
+    assert row.split(" | ")[2] == "no contact" and row.split(" | ")[4] == "no contact", row
+    assert "No contact: the hand never touched the obstacle" in obstacle
+    assert "Never touched the obstacle: 6) khatib." in rendered(missed)
+    # A real measurement stays a number.
+    touched = study["contact"]["obstacle"]["runs"]["khatib"]["contact"]
+    assert touched["peak_contact_force"] > 0.0
+    row = next(line for line in text.split("**Obstacle**")[1].splitlines() if line.startswith("| 6) khatib |"))
+    assert row.split(" | ")[2] == f"{touched['peak_contact_force']:.1f}", row
+
+
 def test_bad_arguments_fail_before_running(tmp_path, capsys):
     target = tmp_path / "file"
     target.write_text("keep")

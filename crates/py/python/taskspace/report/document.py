@@ -349,27 +349,62 @@ def _posture_table(study: dict) -> str:
 
 
 def _contact_table(scenario: dict) -> str:
-    head = "| law | RMS error (mm) | peak contact force (N) | peak torque (N m) | recovery (s) | windup max abs(q_r - q) (rad) | diverged |\n|---|---|---|---|---|---|---|\n"
+    """The contact metrics of a scenario's runs (``taskspace_sim::contact``), and under the table what a word in
+    it means. Without an obstacle (the push) there is no contact-force column: the push acts at the link's centre
+    of mass, not through a contact, and the contact force is the hand's against the obstacle only. A run the
+    disturbance never reached reads "no contact" where a number would describe a disturbance, and a recovery of
+    zero (the error already below 5 mm when the disturbance ended, and staying there) "none needed"."""
+    obstacle = scenario["condition"].get("obstacle") is not None
+    columns = ["RMS error (mm)", *(["peak contact force (N)"] if obstacle else []), "peak torque (N m)", "recovery (s)", "windup max abs(q_r - q) (rad)", "diverged"]
+    head = "| law | " + " | ".join(columns) + " |\n|---|" + "---|" * len(columns) + "\n"
     rows = ""
+    notes = set()
     for law in LAWS:
         r = scenario["runs"][law]
         c = r.get("contact") or {}
         fmt = lambda v, f: "—" if v is None else format(v, f)  # noqa: E731
         diverged = "—" if r["diverged_at"] is None else f"at {r['diverged_at']:.2f} s: {r['divergence']}"
+        untouched = bool(c) and not c.get("disturbed", True)
         recovery = c.get("recovery_time")
-        recovery_text = ("never" if r["diverged_at"] is not None or c else "—") if recovery is None else f"{recovery:.3f}"
-        rows += (
-            f"| {NUMBER[law]}) {law} | {_mm(r['rms_error'])} | {fmt(c.get('peak_contact_force'), '.1f')} | "
-            f"{fmt(c.get('peak_torque'), '.1f')} | {recovery_text} | {fmt(c.get('windup'), '.3f')} | {diverged} |\n"
+        if recovery is None:
+            recovery_text = "never" if r["diverged_at"] is not None or c else "—"
+        elif untouched:
+            recovery_text = "no contact"
+        elif recovery == 0.0:
+            recovery_text = "none needed"
+            notes.add("none needed")
+        else:
+            recovery_text = f"{recovery:.3f}"
+        cells = [_mm(r["rms_error"])]
+        if obstacle:
+            cells.append("no contact" if untouched else fmt(c.get("peak_contact_force"), ".1f"))
+        cells += [fmt(c.get("peak_torque"), ".1f"), recovery_text, fmt(c.get("windup"), ".3f"), diverged]
+        notes.update(["no contact"] if untouched else [])
+        rows += f"| {NUMBER[law]}) {law} | " + " | ".join(cells) + " |\n"
+    text = []
+    if not obstacle:
+        push = scenario["condition"]["push"]
+        text.append(
+            f"No obstacle here: the push is a force on the centre of mass of `{push['link']}`, not a contact, so there "
+            f"is no contact force to show; the recovery counts from the end of the push ({push['start'] + push['duration']:g} s)."
         )
-    return head + rows
+    if "no contact" in notes:
+        text.append(
+            "No contact: the hand never touched the obstacle, so the run was not disturbed and has no contact force "
+            "or recovery; its other numbers are those of an undisturbed run."
+        )
+    if "none needed" in notes:
+        text.append("None needed: the error was already below 5 mm when the disturbance ended, and stayed there.")
+    return head + rows + ("\n" + " ".join(text) + "\n" if text else "")
 
 
 def _contact_text(study: dict) -> str:
     obstacle = study["contact"]["obstacle"]
     o = obstacle["condition"]["obstacle"]
     diverged = [l for l in LAWS if obstacle["runs"][l]["diverged_at"] is not None]
-    recovered = [obstacle["runs"][l]["contact"]["recovery_time"] for l in LAWS if l not in diverged and obstacle["runs"][l].get("contact")]
+    touched = [l for l in LAWS if l not in diverged and obstacle["runs"][l].get("contact", {}).get("disturbed", True)]
+    untouched = [l for l in LAWS if l not in diverged and l not in touched]
+    recovered = [obstacle["runs"][l]["contact"]["recovery_time"] for l in touched if obstacle["runs"][l].get("contact")]
     recovered = [r for r in recovered if r is not None]
     text = (
         f"A rigid box (half extents {o['half_extents']} m, centre {o['offset']} m from the hand's rest position) blocks "
@@ -386,6 +421,8 @@ def _contact_text(study: dict) -> str:
             f"runs away from q (windup {w:.2f} rad) and the stiff joint servo K_qp (q_r - q) pushes ever harder: "
             "the drawback the paper names for joint velocity integration. "
         )
+    if untouched:
+        text += "Never touched the obstacle: " + ", ".join(f"{NUMBER[l]}) {l}" for l in untouched) + ". "
     if recovered:
         text += f"The other laws press with a bounded force and recover tracking within {min(recovered):.2f}-{max(recovered):.2f} s of the release. "
     p = study["settings"]["push"]
@@ -565,7 +602,7 @@ def render(study: dict, claims: list, figures: dict, *, quick: bool, out: str) -
 
     w("## Contact and windup\n\n" + _contact_text(study) + "\n\n**Obstacle**\n\n" + _contact_table(study["contact"]["obstacle"]))
     w("\n**Push**\n\n" + _contact_table(study["contact"]["push"]) + "\n")
-    w("Recovery is the time after the disturbance ends until the error stays below 5 mm.\n\n")
+    w("Recovery is the time after the disturbance ends (the obstacle starts to retreat, or the push ends) until the error stays below 5 mm.\n\n")
     w(f"![Obstacle](figures/{figures['contact_obstacle']})\n\n![Push](figures/{figures['contact_push']})\n\n")
 
     w("## Identification\n\nThe identified conditions take their model from the simulated identification of the paper's Section IV: least squares on the base parameters, or the physically consistent log-Cholesky estimate.\n\n")

@@ -197,6 +197,20 @@ def test_the_contact_tables_show_no_number_where_nothing_was_measured(report):
     assert row.split(" | ")[2] == f"{touched['peak_contact_force']:.1f}", row
 
 
+def test_the_panels_of_figs_2_and_3_share_their_limits():
+    from taskspace.analysis import figure8_figure
+
+    runs = [ts.simulate(law, condition="hydraulic", period=2.0, seed=1) for law in ts.LAWS]
+    fig = figure8_figure(runs)
+    assert len(fig.axes) == 3
+    limits = {(ax.get_xlim(), ax.get_ylim()) for ax in fig.axes}
+    assert len(limits) == 1, limits
+    ((x0, x1), (y0, y1)), = limits
+    for r in runs:
+        path = r.x @ r.plane.T
+        assert x0 <= path[:, 0].min() and path[:, 0].max() <= x1 and y0 <= path[:, 1].min() and path[:, 1].max() <= y1, r.law
+
+
 def test_bad_arguments_fail_before_running(tmp_path, capsys):
     target = tmp_path / "file"
     target.write_text("keep")

@@ -82,7 +82,8 @@ def figure8_figure(
 ):
     """The paper's Figs. 2 and 3: desired vs actual end-point paths, the three groups of laws side by side
     (left 1-2 velocity based, centre 3-5 acceleration based, right 6-8 torque based). Groups with no result
-    are left out."""
+    are left out. The panels share their axis limits, so that they can be compared: those that hold the desired
+    path and every run that did not diverge (a diverged run may leave them)."""
     results = _results(results)
     by_law = {r.law: r for r in results}
     groups = [(t, [by_law[l] for l in g if l in by_law]) for t, g in zip(_GROUP_TITLES, LAW_GROUPS)]
@@ -92,6 +93,15 @@ def figure8_figure(
     for ax, (group_title, group) in zip(axes, groups):
         plot_figure8(ax, group)
         ax.set_title(group_title)
+    kept = [r for r in results if not r.metrics.diverged] or results
+    points = np.vstack([r.x @ r.plane.T for r in kept] + [r.x_d @ r.plane.T for r in results])
+    points = points[np.isfinite(points).all(axis=1)]
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    pad = 0.05 * max((hi - lo).max(), 1e-3)
+    for ax in axes:
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_xlim(lo[0] - pad, hi[0] + pad)
+        ax.set_ylim(lo[1] - pad, hi[1] + pad)
     first = results[0]
     if title is None:
         period = f"{first.period:g} s per cycle" if first.period else "trajectory"

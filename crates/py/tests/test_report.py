@@ -5,11 +5,14 @@ import collections
 import copy
 import csv
 import json
+import math
+from types import SimpleNamespace
 
 import matplotlib
 
 matplotlib.use("Agg")
 
+import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import taskspace as ts  # noqa: E402
@@ -17,6 +20,7 @@ from taskspace.__main__ import main  # noqa: E402
 from taskspace.report import QUICK, build_report  # noqa: E402
 from taskspace.report.claims import check_claims, law_scores, paper_order, ranking  # noqa: E402
 from taskspace.report.document import render  # noqa: E402
+from taskspace.report.study import _distortion  # noqa: E402
 
 PNG = b"\x89PNG\r\n\x1a\n"
 SECTIONS = ("## Summary", "## Setup", "## Table I", "## Figures 2 and 3", "## Discussion", "## Sensitivity", "## Null-space motion", "## Contact and windup", "## Identification", "## Settings")
@@ -209,6 +213,68 @@ def test_the_panels_of_figs_2_and_3_share_their_limits():
     for r in runs:
         path = r.x @ r.plane.T
         assert x0 <= path[:, 0].min() and path[:, 0].max() <= x1 and y0 <= path[:, 1].min() and path[:, 1].max() <= y1, r.law
+
+
+def distorted(a, offset, *, diverged=False):
+    """A stand-in for a SimResult whose path in its (tilted) plane is ``a`` times the desired figure-8 about its
+    centroid, shifted by ``offset``, over the measured cycles (after the first period); the first period is off."""
+    period = 2.0
+    t = np.arange(0.0, 3 * period, 0.002)
+    phase = 2 * np.pi * t / period
+    desired = np.column_stack([0.4 + 0.1 * np.sin(phase), 0.02 + 0.05 * np.sin(2 * phase)])
+    keep = t >= period
+    centroid = desired[keep].mean(axis=0)
+    actual = centroid + (desired - centroid) @ np.asarray(a).T + offset
+    actual[~keep] += 0.3
+    c, s = math.cos(0.4), math.sin(0.4)
+    frame = np.array([[c, s, 0.0], [0.0, 0.0, 1.0], [s, -c, 0.0]])  # plane's horizontal, vertical, then its normal
+    lift = lambda p: p @ frame[:2] + 0.25 * frame[2]  # noqa: E731
+    return SimpleNamespace(t=t, x=lift(actual), x_d=lift(desired), plane=frame[:2], period=period, metrics=SimpleNamespace(diverged=diverged))
+
+
+def test_the_distortion_decomposition_recovers_a_known_map():
+    theta, (sx, sy, shear), offset = 0.2, (1.1, 0.9, 0.05), np.array([0.01, -0.02])
+    rotation = np.array([[math.cos(theta), -math.sin(theta)], [math.sin(theta), math.cos(theta)]])
+    d = _distortion(distorted(rotation @ np.array([[sx, shear], [shear, sy]]), offset))
+    assert d["reflection"] is False
+    assert d["rotation"] == pytest.approx(theta, abs=1e-9)
+    assert d["scale"] == pytest.approx([sx, sy], abs=1e-9)
+    assert d["shear"] == pytest.approx(shear, abs=1e-9)
+    assert d["offset"] == pytest.approx(math.hypot(*offset), abs=1e-9)
+    # A clockwise rotation is negative.
+    assert _distortion(distorted(rotation.T, [0.0, 0.0]))["rotation"] == pytest.approx(-theta, abs=1e-9)
+    # A pure offset.
+    d = _distortion(distorted(np.eye(2), offset))
+    assert d["rotation"] == pytest.approx(0.0, abs=1e-9) and d["shear"] == pytest.approx(0.0, abs=1e-9)
+    assert d["scale"] == pytest.approx([1.0, 1.0], abs=1e-9) and d["offset"] == pytest.approx(math.hypot(*offset), abs=1e-9)
+    # A mirrored path has no rotation; a diverged run no decomposition.
+    d = _distortion(distorted(np.diag([-1.0, 1.0]), offset))
+    assert d["reflection"] is True and d["rotation"] is None and d["scale"] == pytest.approx([1.0, 1.0], abs=1e-9)
+    assert _distortion(distorted(np.eye(2), offset, diverged=True)) is None
+
+
+def test_the_distortion_is_recorded_and_read(report):
+    _out, text, study = report
+    for runs in study["figures"].values():
+        for by_law in runs.values():
+            for law, r in by_law.items():
+                assert "skew" not in r and set(r["distortion"]) == {"offset", "rotation", "scale", "shear", "reflection"}, law
+    assert all("skew" not in m and "distortion" in m for m in study["mechanisms"])
+    claim = next(c for c in study["claims"] if c["key"] == "skew")
+    assert "shear |P_12| plus the rotation |θ|" in claim["measured"]
+    khatib = study["figures"]["hydraulic"]["8.0"]["khatib"]["distortion"]
+    row = next(line for line in text.split("Distortion of the slow figure-8 under `hydraulic`")[1].splitlines() if line.startswith("| 6) khatib |"))
+    assert row.split(" | ")[1:3] == [f"{1e3 * khatib['offset']:.1f}", f"{math.degrees(khatib['rotation']):+.2f}"], row
+    # The group comparison follows the shape distortion.
+    altered = copy.deepcopy(study)
+    for name, runs in altered["figures"].items():
+        for law, r in runs["8.0"].items():
+            r["distortion"].update(rotation=0.0, shear=0.1 if law in ("khatib", "dyn1", "dyn2") else 0.01, reflection=False)
+    assert {c["key"]: c["verdict"] for c in check_claims(altered)}["skew"] == "reproduced"
+    for name, runs in altered["figures"].items():
+        for law, r in runs["8.0"].items():
+            r["distortion"].update(shear=0.0, rotation=-0.1 if law == "hsu" else 0.01)
+    assert {c["key"]: c["verdict"] for c in check_claims(altered)}["skew"] == "not reproduced"
 
 
 def test_bad_arguments_fail_before_running(tmp_path, capsys):

@@ -16,7 +16,7 @@ import numpy as np
 from ..sim import LAWS, PAPER_PERIODS
 from .study import PAPER_TABLE_I
 
-__all__ = ["Claim", "cell", "check_claims", "law_scores", "paper_order", "paper_scores", "ranking", "spearman", "sweep_cell"]
+__all__ = ["Claim", "cell", "check_claims", "law_scores", "paper_order", "paper_scores", "ranking", "shape_distortion", "spearman", "sweep_cell"]
 
 #: The laws that premultiply the null-space term by M (the paper's 3, 4 and 8), and the pairs that differ only
 #: in that (4 vs 5, 8 vs 7).
@@ -217,13 +217,23 @@ def _null_space(study: dict) -> Claim:
     )
 
 
+def shape_distortion(distortion: Optional[dict]) -> Optional[float]:
+    """The part of a path's distortion (``study._distortion``) that is neither an offset nor a stretch along the
+    plane's axes: the shear ``|P_12|`` plus the rotation ``|θ|`` (rad). ``None`` for a diverged run or a mirrored
+    path."""
+    if distortion is None or distortion["rotation"] is None:
+        return None
+    return abs(distortion["shear"]) + abs(distortion["rotation"])
+
+
 def _skewed_figure8(study: dict) -> Optional[Claim]:
-    """The skew of the figure-8 (``study._skew``) of each group at the slow speed under the figure conditions."""
+    """The shape distortion of the figure-8 (:func:`shape_distortion`) of each group at the slow speed under the
+    figure conditions."""
     parts, groups_by_condition = [], {}
     for name, runs in study["figures"].items():
         if name == "ideal" or "8.0" not in runs:
             continue
-        skew = {law: runs["8.0"][law]["skew"] for law in LAWS}
+        skew = {law: shape_distortion(runs["8.0"][law]["distortion"]) for law in LAWS}
         groups = {g: (None if any(skew[l] is None for l in laws) else float(np.mean([skew[l] for l in laws]))) for g, laws in GROUPS.items()}
         groups_by_condition[name] = groups
         parts.append(f"`{name}`: " + ", ".join(f"{g} {'—' if v is None else f'{v:.3f}'}" for g, v in groups.items()))
@@ -236,8 +246,10 @@ def _skewed_figure8(study: dict) -> Optional[Claim]:
         title="The torque-based laws skew the figure-8",
         paper='"In torque based control (controllers 6-8), we observed a slightly skewed figure 8 pattern (e.g., see Figure 2 right)" (Sec. V).',
         measured=(
-            "Skew of the slow figure-8 (seed 1): the off-diagonal terms |A_12| + |A_21| of the affine map that best takes the "
-            "desired path onto the actual one, mean per group: " + "; ".join(parts) + "."
+            "Shape distortion of the slow figure-8 (seed 1), mean per group: " + "; ".join(parts) + ". The affine map that best "
+            "takes the desired path onto the actual one in the trajectory's plane is split into the offset of the centroids and "
+            "A = R(θ) P (a rotation times a symmetric stretch); the shape distortion is the shear |P_12| plus the rotation |θ| "
+            "(rad), without the offset and the stretches P_11, P_22 along the plane's axes (each law's parts are below)."
         ),
         verdict=verdict,
         groups=groups_by_condition,

@@ -8,7 +8,7 @@ import shlex
 from typing import Optional
 
 from ..sim import LAWS, PAPER_PERIODS
-from .claims import NUMBER, cell, law_scores, paper_order, ranking, sweep_cell
+from .claims import NUMBER, cell, law_scores, paper_order, ranking, shape_distortion, sweep_cell
 from .study import PAPER_TABLE_I, TABLE_CONDITIONS
 
 __all__ = ["COMMAND", "render"]
@@ -24,16 +24,48 @@ def _command(out: str, quick: bool) -> str:
 _SPEEDS = {8.0: "slow (8 s)", 4.0: "medium (4 s)", 2.0: "fast (2 s)"}
 _HEADER = "| speed | " + " | ".join(f"{NUMBER[l]}) {l}" for l in LAWS) + " |\n|---|" + "---|" * len(LAWS) + "\n"
 
+def _distortion_text(d: dict) -> str:
+    """A path's distortion (``study._distortion``) in words."""
+    rotation = "mirrored" if d["rotation"] is None else f"rotation {math.degrees(d['rotation']):+.2f}°"
+    return f"offset {_mm(d['offset'], 1)} mm, {rotation}, scales {d['scale'][0]:.3f} and {d['scale'][1]:.3f}, shear {d['shear']:+.3f}"
+
+
 def _mechanism(study: dict, law: str, condition: str, *, skew: bool = False) -> str:
-    """The mechanism runs of ``law`` under ``condition`` as a sentence: their RMS errors (and skews)."""
+    """The mechanism runs of ``law`` under ``condition`` as a sentence: their RMS errors (and their paths'
+    distortions)."""
     runs = [m for m in study["mechanisms"] if m["law"] == law and m["condition"] == condition]
     parts = []
     for m in runs:
         if m["diverged_at"] is not None:
             parts.append(f"{m['label']} diverged")
         else:
-            parts.append(f"{m['label']} {_mm(m['rms_error'])} mm" + (f" (skew {m['skew']:.3f})" if skew else ""))
+            shape = shape_distortion(m["distortion"])
+            extra = f" ({_distortion_text(m['distortion'])}: shape distortion {'—' if shape is None else f'{shape:.3f}'})" if skew else ""
+            parts.append(f"{m['label']} {_mm(m['rms_error'])} mm" + extra)
     return f"RMS error under `{condition}` at {runs[0]['period']:g} s per cycle, seed 1: " + ", ".join(parts) + "."
+
+
+def _distortion_table(study: dict) -> str:
+    """Each law's path distortion at the slow speed, per figure condition (seed 1)."""
+    head = "| law | offset (mm) | rotation (°) | scale horizontal | scale vertical | shear | shape distortion |\n|---|---|---|---|---|---|---|\n"
+    out = []
+    for name, runs in study["figures"].items():
+        if "8.0" not in runs:
+            continue
+        rows = ""
+        for law in LAWS:
+            d = runs["8.0"][law]["distortion"]
+            if d is None:
+                rows += f"| {NUMBER[law]}) {law} | diverged | | | | | |\n"
+                continue
+            rotation = "mirrored" if d["rotation"] is None else f"{math.degrees(d['rotation']):+.2f}"
+            shape = shape_distortion(d)
+            rows += (
+                f"| {NUMBER[law]}) {law} | {_mm(d['offset'], 1)} | {rotation} | {d['scale'][0]:.3f} | {d['scale'][1]:.3f} | "
+                f"{d['shear']:+.3f} | {'—' if shape is None else f'{shape:.3f}'} |\n"
+            )
+        out.append(f"Distortion of the slow figure-8 under `{name}`, seed 1 (shape distortion: |shear| + |rotation| in rad):\n\n" + head + rows)
+    return "\n".join(out)
 
 
 def _scores_range(study: dict, condition: str, laws) -> str:
@@ -102,18 +134,25 @@ def _noise_sentence(study: dict) -> str:
 
 
 def _skew_cause(study: dict) -> str:
-    """What the Khatib mechanism runs say about the cause of the skew."""
+    """What the Khatib mechanism runs say about the cause of the skew: whether the exact model removes the shape
+    distortion, and which run removes the offset."""
     runs = {m["label"]: m for m in study["mechanisms"] if m["law"] == "khatib"}
     base, exact = runs.get("Khatib's law under `hydraulic`"), runs.get("with the exact model")
-    if not base or not exact or base["skew"] is None or exact["skew"] is None:
+    base_shape, exact_shape = (shape_distortion(m["distortion"]) if m else None for m in (base, exact))
+    if base_shape is None or exact_shape is None:
         return ""
-    if exact["skew"] < 0.5 * base["skew"]:
-        return "The skew goes with the model error, as the paper presumed."
-    return (
-        "The exact model does not remove the skew, so this simulation does not support the paper's explanation: "
-        "the offsets and distortions of the paths of laws 6-8 (Figs. 2 and 3, right) come from the friction and "
-        "the model error together, not from a shear of M̄ alone."
-    )
+    if exact_shape < 0.5 * base_shape:
+        text = "The shape distortion goes with the model error, as the paper presumed."
+    else:
+        text = "The exact model does not remove the shape distortion, so this simulation does not support the paper's explanation."
+    offset = base["distortion"]["offset"]
+    variants = [m for label, m in runs.items() if m is not base and m["distortion"] is not None]
+    shrinks = [m for m in variants if m["distortion"]["offset"] < 0.5 * offset]
+    if shrinks:
+        text += " The offset of the path shrinks " + " and ".join(f"{m['label']} ({_mm(offset, 1)} to {_mm(m['distortion']['offset'], 1)} mm)" for m in shrinks) + "."
+    elif variants:
+        text += " No variant halves the offset of the path."
+    return text
 
 
 def _why(key: str, study: dict) -> str:
@@ -165,6 +204,8 @@ def _why(key: str, study: dict) -> str:
             + _mechanism(study, "khatib", "hydraulic", skew=True)
             + " "
             + _skew_cause(study)
+            + "\n\n"
+            + _distortion_table(study)
         )
     if key == "null_space":
         return (

@@ -195,22 +195,37 @@ def _figure_runs(settings: StudySettings, robot, runs: dict) -> dict:
         for period in (8.0, 2.0):
             results = [simulate(law, robot=robot, condition=cond, period=period, seed=1) for law in LAWS]
             runs[("figure", name, period)] = results
-            out[name][str(period)] = {r.law: {**_metrics_record(r.metrics), "posture_rms": _posture_rms(r), "skew": _skew(r)} for r in results}
+            out[name][str(period)] = {r.law: {**_metrics_record(r.metrics), "posture_rms": _posture_rms(r), "distortion": _distortion(r)} for r in results}
     return out
 
 
-def _skew(result) -> Optional[float]:
-    """How skewed the path is: the affine map A that best takes the desired path onto the actual one (both in
-    the trajectory's plane, about their means, over the measured cycles) has off-diagonal terms; their
-    ``|A_12| + |A_21|`` (0 for a path only shifted or scaled along the plane's axes). ``None`` if it diverged."""
+def _distortion(result) -> Optional[dict]:
+    """How the path is distorted: the affine map ``actual ≈ A desired + b`` that best fits the measured cycles
+    (least squares, both paths in the trajectory's plane, ``result.plane``), decomposed. ``offset``: the distance
+    between the centroids of the actual and the desired path (m), ``b`` once both are centred. The polar
+    decomposition ``A = R(θ) P`` (``A = U S Vᵀ``, ``R = U Vᵀ``, ``P = V S Vᵀ`` symmetric positive definite):
+    ``rotation`` θ (rad, signed, counter-clockwise in the plane's horizontal-vertical axes), ``scale`` the
+    stretches ``[P_11, P_22]`` along the plane's two axes and ``shear`` ``P_12`` (dimensionless). A mirrored
+    path (``det A < 0``: ``R`` a reflection) has ``reflection`` true and no ``rotation`` (``None``). ``None``
+    if the run diverged."""
     if result.metrics.diverged or result.period is None:
         return None
     keep = result.t >= result.period - 1e-9
     actual = result.x[keep] @ result.plane.T
     desired = result.x_d[keep] @ result.plane.T
-    actual, desired = actual - actual.mean(axis=0), desired - desired.mean(axis=0)
-    a_transposed, *_ = np.linalg.lstsq(desired, actual, rcond=None)
-    return float(abs(a_transposed[1, 0]) + abs(a_transposed[0, 1]))
+    offset = actual.mean(axis=0) - desired.mean(axis=0)
+    a_transposed, *_ = np.linalg.lstsq(desired - desired.mean(axis=0), actual - actual.mean(axis=0), rcond=None)
+    u, stretches, vt = np.linalg.svd(a_transposed.T)
+    r = u @ vt
+    p = vt.T @ np.diag(stretches) @ vt
+    reflection = bool(np.linalg.det(r) < 0.0)
+    return {
+        "offset": float(np.linalg.norm(offset)),
+        "rotation": None if reflection else float(np.arctan2(r[1, 0], r[0, 0])),
+        "scale": [float(p[0, 0]), float(p[1, 1])],
+        "shear": float(p[0, 1]),
+        "reflection": reflection,
+    }
 
 
 def _posture_rms(result) -> Optional[float]:
@@ -256,14 +271,14 @@ def _scaled_joint_gains(gains: dict, factor: float) -> dict:
 
 
 def _mechanisms(settings: StudySettings, robot, _runs: dict) -> list:
-    """The runs of :data:`MECHANISMS`: their settings and metrics (with the path's skew)."""
+    """The runs of :data:`MECHANISMS`: their settings and metrics (with the path's distortion)."""
     out = []
     for law, name, overrides, period, options, label in MECHANISMS:
         if callable(options.get("gains")):
             options = {**options, "gains": options["gains"](default_gains())}
         cond = condition(_table_condition(name, 1, settings), **overrides)
         res = simulate(law, robot=robot, condition=cond, period=period, seed=1, **options)
-        out.append({"law": law, "condition": name, "overrides": overrides, "period": period, **options, "label": label, "skew": _skew(res), **_metrics_record(res.metrics)})
+        out.append({"law": law, "condition": name, "overrides": overrides, "period": period, **options, "label": label, "distortion": _distortion(res), **_metrics_record(res.metrics)})
     return out
 
 

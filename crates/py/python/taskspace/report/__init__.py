@@ -109,6 +109,7 @@ def build_report(
     from ..analysis import _figure_class  # fails early, before minutes of runs, when matplotlib is missing
 
     _figure_class()
+    given = os.fspath(out)
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise NotADirectoryError(f"report: --out {out} exists and is not a directory")
@@ -140,7 +141,7 @@ def build_report(
         (staged / "data" / "sensitivity.csv").write_text(_sweep_csv(study))
         (staged / "data" / "tuned_table_i.csv").write_text(_tuned_csv(study))
         (staged / "data" / "maps.csv").write_text(_maps_csv(study))
-        (staged / REPORT_FILE).write_text(render(study, claims, figures, quick=scale == "quick", tuned_claims=tuned_claims))
+        (staged / REPORT_FILE).write_text(render(study, claims, figures, scale=scale, out=given, tuned_claims=tuned_claims))
         out.mkdir(parents=True, exist_ok=True)
         for path in sorted(p for p in staged.rglob("*") if p.is_file()):
             target = out / path.relative_to(staged)

@@ -16,7 +16,7 @@ import numpy as np
 from ..sim import LAWS, PAPER_PERIODS
 from .study import PAPER_TABLE_I
 
-__all__ = ["Claim", "cell", "check_claims", "check_tuned_claims", "tuned_tables", "law_scores", "paper_order", "paper_scores", "ranking", "spearman", "sweep_cell"]
+__all__ = ["Claim", "cell", "check_claims", "check_tuned_claims", "tuned_tables", "law_scores", "paper_order", "paper_scores", "ranking", "shape_distortion", "spearman", "sweep_cell"]
 
 #: The laws that premultiply the null-space term by M (the paper's 3, 4 and 8), and the pairs that differ only
 #: in that (4 vs 5, 8 vs 7).
@@ -237,13 +237,23 @@ def _null_space(study: dict) -> Claim:
     )
 
 
+def shape_distortion(distortion: Optional[dict]) -> Optional[float]:
+    """The part of a path's distortion (``study._distortion``) that is neither an offset nor a stretch along the
+    plane's axes: the shear ``|P_12|`` plus the rotation ``|θ|`` (rad). ``None`` for a diverged run or a mirrored
+    path."""
+    if distortion is None or distortion["rotation"] is None:
+        return None
+    return abs(distortion["shear"]) + abs(distortion["rotation"])
+
+
 def _skewed_figure8(study: dict) -> Optional[Claim]:
-    """The skew of the figure-8 (``study._skew``) of each group at the slow speed under the figure conditions."""
+    """The shape distortion of the figure-8 (:func:`shape_distortion`) of each group at the slow speed under the
+    figure conditions."""
     parts, groups_by_condition = [], {}
     for name, runs in study["figures"].items():
         if name == "ideal" or "8.0" not in runs:
             continue
-        skew = {law: runs["8.0"][law]["skew"] for law in LAWS}
+        skew = {law: shape_distortion(runs["8.0"][law]["distortion"]) for law in LAWS}
         groups = {g: (None if any(skew[l] is None for l in laws) else float(np.mean([skew[l] for l in laws]))) for g, laws in GROUPS.items()}
         groups_by_condition[name] = groups
         parts.append(f"`{name}`: " + ", ".join(f"{g} {'—' if v is None else f'{v:.3f}'}" for g, v in groups.items()))
@@ -256,8 +266,10 @@ def _skewed_figure8(study: dict) -> Optional[Claim]:
         title="The torque-based laws skew the figure-8",
         paper='"In torque based control (controllers 6-8), we observed a slightly skewed figure 8 pattern (e.g., see Figure 2 right)" (Sec. V).',
         measured=(
-            "Skew of the slow figure-8 (seed 1): the off-diagonal terms |A_12| + |A_21| of the affine map that best takes the "
-            "desired path onto the actual one, mean per group: " + "; ".join(parts) + "."
+            "Shape distortion of the slow figure-8 (seed 1), mean per group: " + "; ".join(parts) + ". The affine map that best "
+            "takes the desired path onto the actual one in the trajectory's plane is split into the offset of the centroids and "
+            "A = R(θ) P (a rotation times a symmetric stretch); the shape distortion is the shear |P_12| plus the rotation |θ| "
+            "(rad), without the offset and the stretches P_11, P_22 along the plane's axes (each law's parts are below)."
         ),
         verdict=verdict,
         groups=groups_by_condition,
@@ -291,8 +303,10 @@ def _model_sensitivity(study: dict) -> Optional[Claim]:
 
 
 def _noise_sensitivity(study: dict) -> Optional[Claim]:
-    """The paper's remark that velocity noise limited the velocity laws, from the sensor-noise sweep: each
-    group's mean factor of growth of the RMS error from the condition's noise to the largest swept multiple."""
+    """The paper's remark that velocity noise limited the velocity laws, from the sensor-noise sweep: whether at
+    the largest swept multiple of the condition's noise some model-based law beats the best velocity law (the
+    noise has limited them), and each group's mean factor of growth of the RMS error from the condition's noise
+    to that multiple. Reproduced only if both; partly if the velocity laws grow fastest but still win."""
     sweep = study["sweeps"].get("sensor_noise")
     if sweep is None or 1.0 not in sweep["values"] or max(sweep["values"]) <= 1.0:
         return None
@@ -304,15 +318,37 @@ def _noise_sensitivity(study: dict) -> Optional[Claim]:
     groups = {g: math.inf if any(factor[l] is None or math.isinf(factor[l]) for l in laws) else float(np.mean([factor[l] for l in laws])) for g, laws in GROUPS.items()}
     text = ", ".join(f"{g} x{v:.2f}" if math.isfinite(v) else f"{g}: a run diverged" for g, v in groups.items())
     most = max(groups, key=groups.get)
-    verdict = "reproduced" if most == "velocity" else "not reproduced"
+    at_hi = {}
+    for law in LAWS:
+        c = sweep_cell(sweep, law, hi)
+        at_hi[law] = math.inf if c["median"] is None or c["diverged"] else c["median"]
+    best_velocity = min(GROUPS["velocity"], key=lambda l: (at_hi[l], NUMBER[l]))
+    best_model = min(LAWS[2:], key=lambda l: (at_hi[l], NUMBER[l]))
+    beaten = at_hi[best_model] < at_hi[best_velocity]
+    if most == "velocity" and beaten:
+        verdict = "reproduced"
+    elif most == "velocity":
+        verdict = f"partly reproduced: the velocity laws grow fastest with noise but remain the best at {hi:g}x"
+    else:
+        verdict = "not reproduced"
     return Claim(
         key="noise_sensitivity",
         title="Sensor noise limits the velocity laws",
         paper='The velocity laws could not take a higher task gain "due to too high velocity gains and also noise in the velocity measurements" (Sec. V).',
-        measured=f"Mean growth factor of the RMS error from the condition's noise to {hi:g} times it (same gains, fast figure-8), by group: {text}.",
+        measured=(
+            f"Mean growth factor of the RMS error from the condition's noise to {hi:g} times it (same gains, fast figure-8), by group: {text}. "
+            f"At {hi:g} times the noise the best velocity law, {_name(best_velocity)}, scores {_mm(at_hi[best_velocity])} (median over the seeds) "
+            f"and the best model-based law, {_name(best_model)}, {_mm(at_hi[best_model])}: the velocity laws "
+            + ("are no longer the best." if beaten else "are still the best.")
+        ),
         verdict=verdict,
         factor={k: (None if v is None or math.isinf(v) else v) for k, v in factor.items()},
+        at_largest_noise={"noise": hi, "best_velocity": [best_velocity, _finite(at_hi[best_velocity])], "best_model_based": [best_model, _finite(at_hi[best_model])]},
     )
+
+
+def _finite(x: float) -> Optional[float]:
+    return x if math.isfinite(x) else None
 
 
 def _ordering(tables: dict, names: Sequence[str]) -> Claim:
@@ -402,7 +438,8 @@ def _tuned_null_space(study: dict) -> Optional[Claim]:
 
 
 def _tuned_skew(study: dict) -> Optional[Claim]:
-    """The skew of the slow figure-8 at tuned gains (first held-out seed), per group."""
+    """The shape distortion (:func:`shape_distortion`) of the slowest figure-8 at tuned gains (first held-out
+    seed), per group."""
     tuned = study.get("tuned", {})
     names = [n for n in TUNED if n in tuned]
     if not names:
@@ -410,7 +447,7 @@ def _tuned_skew(study: dict) -> Optional[Claim]:
     parts, wins = [], []
     for name in names:
         paths = tuned[name]["paths"]
-        skew = {law: None if paths[law] is None else paths[law]["skew"] for law in LAWS}
+        skew = {law: None if paths[law] is None else shape_distortion(paths[law]["distortion"]) for law in LAWS}
         groups = {g: (None if any(skew[l] is None for l in laws) else float(np.mean([skew[l] for l in laws]))) for g, laws in GROUPS.items()}
         wins.append(groups["torque"] is not None and all(groups[o] is None or groups["torque"] > groups[o] for o in ("velocity", "acceleration")))
         parts.append(f"`{name}`: " + ", ".join(f"{g} {'—' if v is None else f'{v:.3f}'}" for g, v in groups.items()))
@@ -419,7 +456,11 @@ def _tuned_skew(study: dict) -> Optional[Claim]:
         key="skew",
         title="The torque-based laws skew the figure-8",
         paper='"In torque based control (controllers 6-8), we observed a slightly skewed figure 8 pattern" (Sec. V).',
-        measured="Skew of the slow figure-8 at tuned gains (first held-out seed), mean per group: " + "; ".join(parts) + ".",
+        measured=(
+            "Shape distortion (shear |P_12| plus rotation |θ|, as above) of the slowest figure-8 at tuned gains, first "
+            "held-out seed, mean per group (— where a law of the group has no tuned gains or its path is mirrored): "
+            + "; ".join(parts) + "."
+        ),
         verdict=verdict,
     )
 

@@ -4,10 +4,11 @@ study; the paper's Table I is the one table typed in (``study.PAPER_TABLE_I``)."
 from __future__ import annotations
 
 import math
+import shlex
 from typing import Optional
 
 from ..sim import LAWS, PAPER_PERIODS
-from .claims import NUMBER, cell, law_scores, paper_order, ranking, sweep_cell
+from .claims import NUMBER, cell, law_scores, paper_order, ranking, shape_distortion, sweep_cell
 from .document_tuned import arms_section, maps_section, tuned_answer, tuned_section
 from .study import PAPER_TABLE_I, TABLE_CONDITIONS
 
@@ -16,19 +17,58 @@ __all__ = ["COMMAND", "render"]
 #: The command that regenerates the committed report.
 COMMAND = "python -m taskspace report --out docs/report"
 
+
+def _command(out: str, scale: str) -> str:
+    """The command that writes a report into ``out`` (as given to it) at ``scale`` (``--quick`` for the reduced
+    study, ``--scale full`` at cluster scale, nothing for the committed report's)."""
+    option = {"quick": " --quick", "full": " --scale full"}.get(scale, "")
+    return f"python -m taskspace report --out {shlex.quote(out)}{option}"
+
 _SPEEDS = {8.0: "slow (8 s)", 4.0: "medium (4 s)", 2.0: "fast (2 s)"}
 _HEADER = "| speed | " + " | ".join(f"{NUMBER[l]}) {l}" for l in LAWS) + " |\n|---|" + "---|" * len(LAWS) + "\n"
 
+def _distortion_text(d: dict) -> str:
+    """A path's distortion (``study._distortion``) in words."""
+    rotation = "mirrored" if d["rotation"] is None else f"rotation {math.degrees(d['rotation']):+.2f}°"
+    return f"offset {_mm(d['offset'], 1)} mm, {rotation}, scales {d['scale'][0]:.3f} and {d['scale'][1]:.3f}, shear {d['shear']:+.3f}"
+
+
 def _mechanism(study: dict, law: str, condition: str, *, skew: bool = False) -> str:
-    """The mechanism runs of ``law`` under ``condition`` as a sentence: their RMS errors (and skews)."""
+    """The mechanism runs of ``law`` under ``condition`` as a sentence: their RMS errors (and their paths'
+    distortions)."""
     runs = [m for m in study["mechanisms"] if m["law"] == law and m["condition"] == condition]
     parts = []
     for m in runs:
         if m["diverged_at"] is not None:
             parts.append(f"{m['label']} diverged")
         else:
-            parts.append(f"{m['label']} {_mm(m['rms_error'])} mm" + (f" (skew {m['skew']:.3f})" if skew else ""))
+            shape = shape_distortion(m["distortion"])
+            extra = f" ({_distortion_text(m['distortion'])}: shape distortion {'—' if shape is None else f'{shape:.3f}'})" if skew else ""
+            parts.append(f"{m['label']} {_mm(m['rms_error'])} mm" + extra)
     return f"RMS error under `{condition}` at {runs[0]['period']:g} s per cycle, seed 1: " + ", ".join(parts) + "."
+
+
+def _distortion_table(study: dict) -> str:
+    """Each law's path distortion at the slow speed, per figure condition (seed 1)."""
+    head = "| law | offset (mm) | rotation (°) | scale horizontal | scale vertical | shear | shape distortion |\n|---|---|---|---|---|---|---|\n"
+    out = []
+    for name, runs in study["figures"].items():
+        if "8.0" not in runs:
+            continue
+        rows = ""
+        for law in LAWS:
+            d = runs["8.0"][law]["distortion"]
+            if d is None:
+                rows += f"| {NUMBER[law]}) {law} | diverged | | | | | |\n"
+                continue
+            rotation = "mirrored" if d["rotation"] is None else f"{math.degrees(d['rotation']):+.2f}"
+            shape = shape_distortion(d)
+            rows += (
+                f"| {NUMBER[law]}) {law} | {_mm(d['offset'], 1)} | {rotation} | {d['scale'][0]:.3f} | {d['scale'][1]:.3f} | "
+                f"{d['shear']:+.3f} | {'—' if shape is None else f'{shape:.3f}'} |\n"
+            )
+        out.append(f"Distortion of the slow figure-8 under `{name}`, seed 1 (shape distortion: |shear| + |rotation| in rad):\n\n" + head + rows)
+    return "\n".join(out)
 
 
 def _scores_range(study: dict, condition: str, laws) -> str:
@@ -80,19 +120,42 @@ def _rate_sentence(study: dict) -> str:
     )
 
 
+def _noise_sentence(study: dict) -> str:
+    """The velocity and the model-based laws at the condition's noise and at the largest swept multiple."""
+    sweep = study["sweeps"].get("sensor_noise")
+    if sweep is None or 1.0 not in sweep["values"] or max(sweep["values"]) <= 1.0:
+        return ""
+    hi = max(sweep["values"])
+    ranges = [_sweep_range(study, "sensor_noise", v, laws) for laws in (LAWS[:2], LAWS[2:]) for v in (1.0, hi)]
+    if None in ranges:
+        return ""
+    return (
+        f" In the sensor-noise sweep laws 1-2 score {ranges[0]} at the condition's noise and {ranges[1]} at {hi:g} "
+        f"times it, laws 3-8 {ranges[2]} and {ranges[3]}: how far the noise limits the velocity laws is how close "
+        "their error comes to the others', not only how fast it grows."
+    )
+
+
 def _skew_cause(study: dict) -> str:
-    """What the Khatib mechanism runs say about the cause of the skew."""
+    """What the Khatib mechanism runs say about the cause of the skew: whether the exact model removes the shape
+    distortion, and which run removes the offset."""
     runs = {m["label"]: m for m in study["mechanisms"] if m["law"] == "khatib"}
     base, exact = runs.get("Khatib's law under `hydraulic`"), runs.get("with the exact model")
-    if not base or not exact or base["skew"] is None or exact["skew"] is None:
+    base_shape, exact_shape = (shape_distortion(m["distortion"]) if m else None for m in (base, exact))
+    if base_shape is None or exact_shape is None:
         return ""
-    if exact["skew"] < 0.5 * base["skew"]:
-        return "The skew goes with the model error, as the paper presumed."
-    return (
-        "The exact model does not remove the skew, so this simulation does not support the paper's explanation: "
-        "the offsets and distortions of the paths of laws 6-8 (Figs. 2 and 3, right) come from the friction and "
-        "the model error together, not from a shear of M̄ alone."
-    )
+    if exact_shape < 0.5 * base_shape:
+        text = "The shape distortion goes with the model error, as the paper presumed."
+    else:
+        text = "The exact model does not remove the shape distortion, so this simulation does not support the paper's explanation."
+    offset = base["distortion"]["offset"]
+    variants = [m for label, m in runs.items() if m is not base and m["distortion"] is not None]
+    shrinks = [m for m in variants if m["distortion"]["offset"] < 0.5 * offset]
+    if shrinks:
+        text += " The offset of the path shrinks " + " and ".join(f"{m['label']} ({_mm(offset, 1)} to {_mm(m['distortion']['offset'], 1)} mm)" for m in shrinks) + "."
+    elif variants:
+        text += " No variant halves the offset of the path."
+    return text
 
 
 def _why(key: str, study: dict) -> str:
@@ -144,6 +207,8 @@ def _why(key: str, study: dict) -> str:
             + _mechanism(study, "khatib", "hydraulic", skew=True)
             + " "
             + _skew_cause(study)
+            + "\n\n"
+            + _distortion_table(study)
         )
     if key == "null_space":
         return (
@@ -158,8 +223,7 @@ def _why(key: str, study: dict) -> str:
             "The velocity laws put the measured q and q̇ straight into a stiff joint servo, K_qp (q_r - q) + "
             "K_qd (q̇_r - q̇) (law 2 has the damping only), and (12) differentiates q̇_r, computed from the noisy "
             "measured position, numerically: the noise is amplified by 1/Δt. The model-based laws see the noise "
-            "through the task gains and M. At the condition's noise this costs the velocity laws little; with "
-            "noisier sensors their error grows fastest." + _rate_sentence(study)
+            "through the task gains and M." + _noise_sentence(study) + _rate_sentence(study)
         )
     if key == "model_sensitivity":
         return (
@@ -329,27 +393,62 @@ def _posture_table(study: dict) -> str:
 
 
 def _contact_table(scenario: dict) -> str:
-    head = "| law | RMS error (mm) | peak contact force (N) | peak torque (N m) | recovery (s) | windup max abs(q_r - q) (rad) | diverged |\n|---|---|---|---|---|---|---|\n"
+    """The contact metrics of a scenario's runs (``taskspace_sim::contact``), and under the table what a word in
+    it means. Without an obstacle (the push) there is no contact-force column: the push acts at the link's centre
+    of mass, not through a contact, and the contact force is the hand's against the obstacle only. A run the
+    disturbance never reached reads "no contact" where a number would describe a disturbance, and a recovery of
+    zero (the error already below 5 mm when the disturbance ended, and staying there) "none needed"."""
+    obstacle = scenario["condition"].get("obstacle") is not None
+    columns = ["RMS error (mm)", *(["peak contact force (N)"] if obstacle else []), "peak torque (N m)", "recovery (s)", "windup max abs(q_r - q) (rad)", "diverged"]
+    head = "| law | " + " | ".join(columns) + " |\n|---|" + "---|" * len(columns) + "\n"
     rows = ""
+    notes = set()
     for law in LAWS:
         r = scenario["runs"][law]
         c = r.get("contact") or {}
         fmt = lambda v, f: "—" if v is None else format(v, f)  # noqa: E731
         diverged = "—" if r["diverged_at"] is None else f"at {r['diverged_at']:.2f} s: {r['divergence']}"
+        untouched = bool(c) and not c.get("disturbed", True)
         recovery = c.get("recovery_time")
-        recovery_text = ("never" if r["diverged_at"] is not None or c else "—") if recovery is None else f"{recovery:.3f}"
-        rows += (
-            f"| {NUMBER[law]}) {law} | {_mm(r['rms_error'])} | {fmt(c.get('peak_contact_force'), '.1f')} | "
-            f"{fmt(c.get('peak_torque'), '.1f')} | {recovery_text} | {fmt(c.get('windup'), '.3f')} | {diverged} |\n"
+        if recovery is None:
+            recovery_text = "never" if r["diverged_at"] is not None or c else "—"
+        elif untouched:
+            recovery_text = "no contact"
+        elif recovery == 0.0:
+            recovery_text = "none needed"
+            notes.add("none needed")
+        else:
+            recovery_text = f"{recovery:.3f}"
+        cells = [_mm(r["rms_error"])]
+        if obstacle:
+            cells.append("no contact" if untouched else fmt(c.get("peak_contact_force"), ".1f"))
+        cells += [fmt(c.get("peak_torque"), ".1f"), recovery_text, fmt(c.get("windup"), ".3f"), diverged]
+        notes.update(["no contact"] if untouched else [])
+        rows += f"| {NUMBER[law]}) {law} | " + " | ".join(cells) + " |\n"
+    text = []
+    if not obstacle:
+        push = scenario["condition"]["push"]
+        text.append(
+            f"No obstacle here: the push is a force on the centre of mass of `{push['link']}`, not a contact, so there "
+            f"is no contact force to show; the recovery counts from the end of the push ({push['start'] + push['duration']:g} s)."
         )
-    return head + rows
+    if "no contact" in notes:
+        text.append(
+            "No contact: the hand never touched the obstacle, so the run was not disturbed and has no contact force "
+            "or recovery; its other numbers are those of an undisturbed run."
+        )
+    if "none needed" in notes:
+        text.append("None needed: the error was already below 5 mm when the disturbance ended, and stayed there.")
+    return head + rows + ("\n" + " ".join(text) + "\n" if text else "")
 
 
 def _contact_text(study: dict) -> str:
     obstacle = study["contact"]["obstacle"]
     o = obstacle["condition"]["obstacle"]
     diverged = [l for l in LAWS if obstacle["runs"][l]["diverged_at"] is not None]
-    recovered = [obstacle["runs"][l]["contact"]["recovery_time"] for l in LAWS if l not in diverged and obstacle["runs"][l].get("contact")]
+    touched = [l for l in LAWS if l not in diverged and obstacle["runs"][l].get("contact", {}).get("disturbed", True)]
+    untouched = [l for l in LAWS if l not in diverged and l not in touched]
+    recovered = [obstacle["runs"][l]["contact"]["recovery_time"] for l in touched if obstacle["runs"][l].get("contact")]
     recovered = [r for r in recovered if r is not None]
     text = (
         f"A rigid box (half extents {o['half_extents']} m, centre {o['offset']} m from the hand's rest position) blocks "
@@ -366,6 +465,8 @@ def _contact_text(study: dict) -> str:
             f"runs away from q (windup {w:.2f} rad) and the stiff joint servo K_qp (q_r - q) pushes ever harder: "
             "the drawback the paper names for joint velocity integration. "
         )
+    if untouched:
+        text += "Never touched the obstacle: " + ", ".join(f"{NUMBER[l]}) {l}" for l in untouched) + ". "
     if recovered:
         text += f"The other laws press with a bounded force and recover tracking within {min(recovered):.2f}-{max(recovered):.2f} s of the release. "
     p = study["settings"]["push"]
@@ -394,6 +495,11 @@ def _identification(summary: dict) -> str:
 
 def _list(values) -> str:
     return ", ".join(f"{v:g}" for v in values)
+
+
+def _seeds(values) -> str:
+    """``seed 1`` or ``seeds 1, 2``."""
+    return ("seed " if len(values) == 1 else "seeds ") + _list(values)
 
 
 def _duration(seconds: float) -> str:
@@ -443,19 +549,23 @@ def _map_mechanism(name: str, regime: dict) -> str:
     return ""
 
 
-def render(study: dict, claims: list, figures: dict, *, quick: bool, tuned_claims: list = ()) -> str:
-    """The whole report as Markdown (figures linked relative to the report)."""
+def render(study: dict, claims: list, figures: dict, *, scale: str, out: str, tuned_claims: list = ()) -> str:
+    """The whole report as Markdown (figures linked relative to the report); ``out`` is the report's directory
+    as given to the command and ``scale`` the study's size (``committed``, ``quick``, ``full``), which the report
+    names as the command that made it. ``tuned_claims``: the conclusions checked at tuned gains."""
+    quick = scale == "quick"
     s = study["settings"]
     setup = study["setup"]
     robot = setup["robot"]
     timing = study["timing"]
     g = setup["gains"]
     traj = setup["trajectory"]
+    command = _command(out, scale)
     out = []
     w = out.append
     w("# Which redundancy-resolution law on an imperfect arm? Nakanishi et al. (2005) in simulation\n\n")
     w(
-        f"Generated by `{COMMAND}{' --quick' if quick else ''}` (taskspace {study['machine']['taskspace']}, Python "
+        f"Generated by `{command}` (taskspace {study['machine']['taskspace']}, Python "
         f"{study['machine']['python']}) in {_duration(timing['total'])} of experiments on {study['machine']['cpus']} CPUs. "
         "Every number below is computed from the runs this command makes, with the settings stated in "
         "[Settings](#settings); `data/study.json` holds them all, with every condition's complete configuration. "
@@ -493,7 +603,7 @@ def render(study: dict, claims: list, figures: dict, *, quick: bool, tuned_claim
     )
     w(_settings_table(setup["conditions"]))
     w(
-        f"\nSeeds {_list(s['table_seeds'])}: each seed draws its own model error (or, for the identified conditions, its own "
+        f"\n{_seeds(s['table_seeds']).capitalize()}: each seed draws its own model error (or, for the identified conditions, its own "
         "identification: nominal model, excitation and noise) and its own sensor noise. `ideal` depends on no seed.\n\n"
     )
 
@@ -530,8 +640,8 @@ def render(study: dict, claims: list, figures: dict, *, quick: bool, tuned_claim
 
     w("## Sensitivity\n\n")
     w(
-        f"Each sweep varies one setting of `{s['sweep_base']}` at the {s['sweep_period']:g} s figure-8, over seeds "
-        f"{_list(s['sweep_seeds'])}: the inertial model error, the valve time constant, the sensor noise (q and q̇ noise "
+        f"Each sweep varies one setting of `{s['sweep_base']}` at the {s['sweep_period']:g} s figure-8, over "
+        f"{_seeds(s['sweep_seeds'])}: the inertial model error, the valve time constant, the sensor noise (q and q̇ noise "
         "together, as a multiple of the condition's), the control rate (the plant stays at 2 kHz), and the joint "
         "friction that no controller models (as a multiple of the URDF's). "
         "Cells: median RMS error in mm [min–max over seeds].\n\n"
@@ -552,7 +662,7 @@ def render(study: dict, claims: list, figures: dict, *, quick: bool, tuned_claim
 
     w("## Contact and windup\n\n" + _contact_text(study) + "\n\n**Obstacle**\n\n" + _contact_table(study["contact"]["obstacle"]))
     w("\n**Push**\n\n" + _contact_table(study["contact"]["push"]) + "\n")
-    w("Recovery is the time after the disturbance ends until the error stays below 5 mm.\n\n")
+    w("Recovery is the time after the disturbance ends (the obstacle starts to retreat, or the push ends) until the error stays below 5 mm.\n\n")
     w(f"![Obstacle](figures/{figures['contact_obstacle']})\n\n![Push](figures/{figures['contact_push']})\n\n")
 
     w("## Identification\n\nThe identified conditions take their model from the simulated identification of the paper's Section IV: least squares on the base parameters, or the physically consistent log-Cholesky estimate.\n\n")
@@ -567,6 +677,6 @@ def render(study: dict, claims: list, figures: dict, *, quick: bool, tuned_claim
         "- Everything else is the library's default: the conditions above, the gains, the figure-8.\n"
         "- Files: `data/study.json` (all settings and metrics), `data/table_i.csv` and `data/sensitivity.csv` (one row per run).\n"
         "- Time of each stage: " + ", ".join(f"{k} {_duration(v)}" for k, v in timing.items() if k != "total") + f"; total {_duration(timing['total'])}.\n\n"
-        f"Regenerate with `{COMMAND}`{' --quick' if quick else ''} after `pip install .[plot]`.\n"
+        f"Regenerate with `{command}` after `pip install .[plot]`.\n"
     )
     return "".join(out)

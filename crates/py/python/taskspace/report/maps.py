@@ -119,6 +119,8 @@ def _tune_cell_law(law, cond, settings, journal, executor, warm_start) -> dict:
         "params": None if r.best is None else r.best.params,
         "binding": r.binding,
         "on_edge": r.on_edge,
+        "train_seeds": r.setup["train_seeds"],
+        "heldout_seeds": r.setup["heldout_seeds"],
     }
 
 

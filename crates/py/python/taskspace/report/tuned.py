@@ -21,7 +21,7 @@ from typing import Callable, Optional
 from ..sim import LAWS, Robot, condition, default_gains, experiment_config, simulate
 from ..sweeps import sweep
 from ..tune import tune
-from .study import _metrics_record, _skew
+from .study import _distortion, _metrics_record
 
 __all__ = ["run_setups", "setup_key"]
 
@@ -58,6 +58,8 @@ def _tune_law(law: str, robot, cond: dict, settings, journal: Optional[Path], ex
         "default_feasible": r.default.feasible,
         "default_train_score": r.default.score,
         "trials": len(r.trials),
+        "train_seeds": r.setup["train_seeds"],
+        "heldout_seeds": r.setup["heldout_seeds"],
         "summary": r.summary(),
     }
 
@@ -88,7 +90,8 @@ def _heldout_table(robot, cond: dict, gains_of: dict, settings, store: Optional[
 
 
 def _path_runs(robot, cond: dict, gains_of: dict, settings) -> dict:
-    """The slow figure-8 at each law's tuned gains on the first held-out seed: the path's skew and the posture."""
+    """The slowest figure-8 at each law's tuned gains on the first held-out seed: its RMS error and the path's
+    distortion (``study._distortion``)."""
     out = {}
     seed = settings.tune_heldout_seeds[0]
     for law in LAWS:
@@ -96,7 +99,7 @@ def _path_runs(robot, cond: dict, gains_of: dict, settings) -> dict:
             out[law] = None
             continue
         res = simulate(law, robot=robot, condition=cond, period=max(settings.tune_periods), gains=gains_of[law], seed=seed)
-        out[law] = {"skew": _skew(res), "rms_error": None if res.metrics.diverged else res.metrics.rms_error}
+        out[law] = {"distortion": _distortion(res), "rms_error": None if res.metrics.diverged else res.metrics.rms_error}
     return out
 
 

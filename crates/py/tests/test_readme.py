@@ -7,7 +7,8 @@ directory (so nothing lands in the checkout), and what the snippets write is ign
   whose `--help` must exist and name every option and word of the snippet. `cargo run --release --example X`
   runs the dev build of X that `cargo test` made (`cargo build --examples` finds it, without a second build of
   the release profile); `pip install` is checked against the package's extras (scripts/test.sh installs it);
-  `bash scripts/test.sh` is the suite itself (parsed with `bash -n`).
+  `bash scripts/test.sh` is the suite itself (parsed with `bash -n`). `dask scheduler` and `dask worker` (the
+  cluster of `report --scale full`) are long-running services: their `--help` must name every option used.
   `cmake` commands are checked, not run (scripts/test-cpp.sh builds and tests the same projects): the source
   directory has a CMakeLists.txt, `--build`/`--install` name a directory configured before, and a program
   run from that build directory is a target of its CMakeLists.txt.
@@ -216,6 +217,14 @@ def test_bash_command(item, workdir, request):
             assert m, f"pip install of {target!r}: the README installs the checkout (`.` or `.[extra]`)"
             for extra in (m.group("extras") or "").split(",") if m.group("extras") else []:
                 assert extra in extras, f"pip install {target}: no extra {extra!r} (extras: {sorted(extras)})"
+        return
+    if argv[0] == "dask":
+        # A Dask service (it runs until stopped): the installed CLI has the subcommand and its options.
+        dask = Path(sys.executable).parent / "dask"
+        done = subprocess.run([str(dask), argv[1], "--help"], capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+        for option in [a.split("=")[0] for a in argv[2:] if a.startswith("--")]:
+            assert option in done.stdout, f"{shlex.join(argv)}: {option} is not in its --help"
         return
     run, help_only = command(argv, lambda: request.getfixturevalue("examples"))
     env = {**os.environ, "MPLBACKEND": "Agg"}

@@ -544,11 +544,6 @@ def _answer(study: dict) -> str:
     return text
 
 
-def _map_mechanism(name: str, regime: dict) -> str:
-    """The mechanism that moves the boundary of a map, as far as its cells show it."""
-    return ""
-
-
 def render(study: dict, claims: list, figures: dict, *, scale: str, out: str, tuned_claims: list = ()) -> str:
     """The whole report as Markdown (figures linked relative to the report); ``out`` is the report's directory
     as given to the command and ``scale`` the study's size (``committed``, ``quick``, ``full``), which the report
@@ -620,7 +615,7 @@ def render(study: dict, claims: list, figures: dict, *, scale: str, out: str, tu
     if study.get("tuned"):
         w(tuned_section(study, list(tuned_claims)) + arms_section(study))
     if study.get("maps"):
-        w(maps_section(study, figures, {name: _map_mechanism(name, regime) for name, regime in study["maps"].items()}))
+        w(maps_section(study, figures))
     w("## Figures 2 and 3\n\n")
     w("The paper's Figs. 2 and 3 show the end-point paths of the slow and the fast figure-8 on the real robot; here the same plots from the simulation (seed 1), grouped like the paper's panels.\n\n")
     for name in s["figure_conditions"]:

@@ -193,16 +193,64 @@ def _map_reading(regime: dict) -> str:
     return "Winners (law numbers) " + "; ".join(parts) + "." + tail
 
 
-def maps_section(study: dict, figures: dict, readings: dict) -> str:
-    """``## Which law where: regime maps``: per map the figure, the table of winners and its reading.
-    ``readings[name]`` is the paragraph on the mechanism that moves the boundary."""
+#: How each imperfection of a map's axes acts on the two families of laws: the mechanism a reading names when
+#: the data say that axis moves the boundary.
+MECHANISMS = {
+    "model_error": "laws 3-8 compute their torque from the model (M and h; laws 6-8 also M̄ = (J M⁻¹ Jᵀ)⁻¹), so its "
+    "error is a torque error that only their task gains correct, while laws 1-2 use the kinematics only",
+    "velocity_noise": "laws 1-2 put the measured q̇ through their joint servo K_qd at every step, so the effort budget "
+    "(the commanded torque above 20 Hz) caps their gains as the noise grows, while laws 3-8 see it through K_d in task "
+    "space",
+    "friction": "the friction that no law models is a torque error at every joint: laws 1-2 reject it with their stiff "
+    "joint servo, laws 3-8 only through their task gains",
+    "valve_lag": "the valve delays every commanded torque, which takes phase margin from the stiffest loops first (the "
+    "gain-margin constraint caps their gains)",
+    "control_rate": "a slower controller holds each command longer, a delay of about half a period in every loop, and "
+    "the gain margin caps the gains that stay stable",
+    "vision_rate": "a camera delivers the task position late and slowly (and its velocity from differences of frames), "
+    "which delays the task feedback of every law; laws 1-2 keep their fast joint servo, laws 3-8 have no other loop",
+}
+
+
+def _best_of(c: dict, laws) -> Optional[float]:
+    scores = [c["laws"][law]["score"] for law in laws if c["laws"][law]["score"] is not None]
+    return min(scores) if scores else None
+
+
+def map_mechanism(regime: dict) -> str:
+    """Which axis moves the boundary between the velocity laws and laws 3-8, from the cells: along each axis (the
+    other at its first value), how much the best velocity law's score and the best model-based law's change; the
+    axis whose ends change their ratio most is named, with its mechanism (:data:`MECHANISMS`)."""
+    x, y, grid = regime["x"], regime["y"], regime["cells"]
+    changes = {}
+    for axis, first, last in ((x, grid[0][0], grid[-1][0]), (y, grid[0][0], grid[0][-1])):
+        ends = [(_best_of(c, LAWS[:2]), _best_of(c, LAWS[2:])) for c in (first, last)]
+        if any(v is None for pair in ends for v in pair):
+            continue
+        ratio_first, ratio_last = ends[0][0] / ends[0][1], ends[1][0] / ends[1][1]
+        changes[axis["name"]] = (axis, ends, ratio_last / ratio_first)
+    if not changes:
+        return "At the axes' ends some family has no law that meets the constraints, so no mechanism is singled out."
+    name, (axis, ends, factor) = max(changes.items(), key=lambda kv: abs(math.log(kv[1][2])))
+    (v0, m0), (v1, m1) = ends
+    a, b = tick_label(axis["values"][0], name), tick_label(axis["values"][-1], name)
+    direction = "against" if factor > 1 else "for"
+    return (
+        f"From {a} to {b} of {axis['label']} the best velocity law goes from {_mm(v0)} to {_mm(v1)} mm and the best of "
+        f"laws 3-8 from {_mm(m0)} to {_mm(m1)} mm, a change of x{factor:.2f} in their ratio, {direction} the velocity "
+        f"laws: of the two axes, this one moves the boundary more. How it acts on the two families: {MECHANISMS[name]}."
+    )
+
+
+def maps_section(study: dict, figures: dict) -> str:
+    """``## Which law where: regime maps``: per map the figure, the table of winners and its reading."""
     s = study["settings"]
     out = [
         "## Which law where: regime maps\n\n",
         f"Each map varies two imperfections of `{study['maps'][next(iter(study['maps']))]['base']}`. In every cell every law is "
         f"tuned again, with {s['map_trials']} trials on the training seeds {_list(s['map_train_seeds'])} at the "
-        f"{s['map_period']:g} s figure-8, warm-started from the gains tuned in the cells to its left and below (the "
-        "constraints as above), and scored on the held-out seeds "
+        f"{s['map_period']:g} s figure-8, warm-started from the law's tuned gains of Table I under the base condition "
+        "and from the gains tuned in the cells to its left and below (the constraints as above), and scored on the held-out seeds "
         f"{_list(s['map_heldout_seeds'])}. A cell shows the winner (lowest held-out score), its score in mm and its "
         "margin: the runner-up's score over the winner's; where the winner is a velocity law, also the best of laws 3-8. "
         "A law without gains that meet the constraints in a cell cannot win it. The task-feedback axis replaces the "
@@ -212,7 +260,7 @@ def maps_section(study: dict, figures: dict, readings: dict) -> str:
     for name, regime in study["maps"].items():
         out.append(f"### {regime['title']}\n\n![Regime map {name}](figures/{figures['map_' + name]})\n\n")
         out.append(_map_table(regime) + "\n")
-        out.append(_map_reading(regime) + " " + readings.get(name, "") + "\n\n")
+        out.append(_map_reading(regime) + " " + map_mechanism(regime) + "\n\n")
     return "".join(out)
 
 

@@ -3,8 +3,9 @@ every cell (issue 15).
 
 Each cell is a condition: the map's base condition with the two axes' settings applied (:func:`apply`). In each
 cell every law is tuned by :func:`taskspace.tune.tune` with the map's small budget, on the map's training seeds
-at one speed, warm-started from the gains tuned in the cells to its left and below (so the grid is swept in
-waves of cells with the same ``i + j``, each wave's tunings side by side), and scored on the held-out seeds the
+at one speed, warm-started from the gains tuned with the full budget under the base condition (the tuned Table
+I) and from those tuned in the cells to its left and below (so the grid is swept in waves of cells with the same
+``i + j``, each wave's tunings side by side), and scored on the held-out seeds the
 tuner reports (the median over those seeds of the RMS error). A law that finds no gains meeting the tuner's
 constraints in a cell has no score there and cannot win it. :func:`winners` reads a cell: the winner, the
 runner-up and the margin (the runner-up's score over the winner's), and the same among laws 3-8.
@@ -124,9 +125,11 @@ def _tune_cell_law(law, cond, settings, journal, executor, warm_start) -> dict:
     }
 
 
-def run_map(m: RegimeMap, settings, *, work: Optional[Path], executor) -> dict:
+def run_map(m: RegimeMap, settings, *, work: Optional[Path], executor, start: Optional[dict] = None) -> dict:
     """One map: ``{"title", "x", "y", "base", "cells"}``, ``cells[i][j]`` = ``{"laws": {law: ...}, "winner",
-    "runner_up", "margin", "model_based": winners among laws 3-8}``."""
+    "runner_up", "margin", "model_based": winners among laws 3-8}``. ``start[law]``: gains every cell also tries
+    first (the law's gains tuned with the full budget under the base condition), so that a small budget starts
+    from a point known to meet the constraints near the map."""
     nx, ny = len(m.x.values), len(m.y.values)
     grid: list = [[None] * ny for _ in range(nx)]
     folder = None if work is None else work / "maps" / m.name
@@ -137,7 +140,7 @@ def run_map(m: RegimeMap, settings, *, work: Optional[Path], executor) -> dict:
             for i, j in cells:
                 cond = cell_condition(m, i, j)
                 for law in LAWS:
-                    starts = [grid[a][b]["laws"][law]["gains"] for a, b in ((i - 1, j), (i, j - 1)) if a >= 0 and b >= 0]
+                    starts = [(start or {}).get(law)] + [grid[a][b]["laws"][law]["gains"] for a, b in ((i - 1, j), (i, j - 1)) if a >= 0 and b >= 0]
                     starts = [g for g in starts if g is not None]
                     journal = None if folder is None else folder / f"{i}-{j}-{law}.jsonl"
                     futures[(i, j, law)] = jobs.submit(_tune_cell_law, law, cond, settings, journal, executor, starts)
@@ -155,10 +158,13 @@ def run_map(m: RegimeMap, settings, *, work: Optional[Path], executor) -> dict:
     }
 
 
-def run_maps(settings, *, work: Optional[Path], executor, say: Callable[[str], None]) -> dict:
-    """Every map of ``settings.maps``, by name."""
+def run_maps(settings, *, work: Optional[Path], executor, say: Callable[[str], None], tuned: Optional[dict] = None) -> dict:
+    """Every map of ``settings.maps``, by name. ``tuned``: the tuned Table I setups (``study["tuned"]``); a map
+    whose base condition was tuned on the default arm starts every cell from those gains too (see :func:`run_map`)."""
     out = {}
     for m in settings.maps:
         say(f"regime map {m.name}: {len(m.x.values)} x {len(m.y.values)} cells, {settings.map_trials} trials per law and cell")
-        out[m.name] = run_map(m, settings, work=work, executor=executor)
+        base = (tuned or {}).get(m.base)
+        start = None if base is None else {law: t["gains"] for law, t in base["tuning"].items()}
+        out[m.name] = run_map(m, settings, work=work, executor=executor, start=start)
     return out

@@ -402,7 +402,7 @@ def run_study(settings: StudySettings = COMMITTED, *, progress=None, work=None, 
         ("identification", "identification", _identification),
         ("mechanisms", "runs with single terms switched off", _mechanisms),
         ("tuned", "Table I at tuned gains", lambda st, _r, _runs: run_setups(st, work=work, executor=executor, say=say)),
-        ("maps", "regime maps", lambda st, _r, _runs: run_maps(st, work=work, executor=executor, say=say)),
+        ("maps", "regime maps", lambda st, _r, _runs: run_maps(st, work=work, executor=executor, say=say, tuned=study["tuned"])),
     ]
     study: dict = {"settings": settings.to_dict(), "timing": {}}
     runs: dict = {}

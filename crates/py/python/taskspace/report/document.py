@@ -544,6 +544,20 @@ def _answer(study: dict) -> str:
     return text
 
 
+def _tuned_settings(s: dict) -> str:
+    """The settings of the fair comparison: setups, tuning budget and seeds, the maps' values."""
+    if not s.get("tuned_setups"):
+        return ""
+    setups = ", ".join(f"{robot} `{name}`" for robot, name in s["tuned_setups"])
+    maps = "; ".join(f"{m['name']}: {m['x']['name']} {list(m['x']['values'])} x {m['y']['name']} {list(m['y']['values'])}" for m in s["maps"])
+    return (
+        f"- Tuned Table I: {setups}; {s['tune_trials']} trials per law (optimiser seed {s['tune_seed']}), training seeds "
+        f"{_list(s['tune_train_seeds'])}, held-out seeds {_list(s['tune_heldout_seeds'])}, speeds {_list(s['tune_periods'])} s.\n"
+        f"- Regime maps over `{s['maps'][0]['base'] if s['maps'] else ''}`: {maps}; {s['map_trials']} trials per law and cell, "
+        f"training seeds {_list(s['map_train_seeds'])}, held-out seeds {_list(s['map_heldout_seeds'])}, {s['map_period']:g} s per cycle.\n"
+    )
+
+
 def render(study: dict, claims: list, figures: dict, *, scale: str, out: str, tuned_claims: list = ()) -> str:
     """The whole report as Markdown (figures linked relative to the report); ``out`` is the report's directory
     as given to the command and ``scale`` the study's size (``committed``, ``quick``, ``full``), which the report
@@ -627,10 +641,12 @@ def render(study: dict, claims: list, figures: dict, *, scale: str, out: str, tu
         w(f"### {c['title']}\n\n- **Paper**: {c['paper']}\n- **Measured**: {c['measured']}\n- **Verdict**: {c['verdict']}.\n\n{_why(c['key'], study)}\n\n")
     w(
         "### What this does not show\n\n"
-        "The simulator's imperfections are the ones it models, each documented and swept below. It has no model of "
-        "the real hydraulics beyond a first-order valve, and the paper does not report its gains; so the "
-        "simulated order of the laws is evidence about those modelled imperfections with these gains, not a "
-        "prediction of the real arm.\n\n"
+        "The simulator's imperfections are the ones it models, each documented and swept below. The conditions "
+        "`ideal` to `identified-consistent` drive the joints through a first-order valve; `sarcos` (in the tuned "
+        "Table I) through the hydraulic servo model (valve spool, chamber pressures, a P torque servo), which is "
+        "still a model of that arm, not the arm. The paper does not report its gains; this section's verdicts use "
+        "one shared gain set, and the tuned Table I above gives each law its own. So the simulated order of the "
+        "laws is evidence about those modelled imperfections, not a prediction of the real arm.\n\n"
     )
 
     w("## Sensitivity\n\n")
@@ -669,8 +685,10 @@ def render(study: dict, claims: list, figures: dict, *, scale: str, out: str, tu
         f"{s['sweep_period']:g} s, figure conditions {list(s['figure_conditions'])}, contact period {s['contact_period']:g} s, "
         f"identification overrides {s['identification'] or 'none'}.\n"
         "- Swept values: " + "; ".join(f"{a['name']} {list(a['values'])}" for a in s["sweeps"]) + ".\n"
-        "- Everything else is the library's default: the conditions above, the gains, the figure-8.\n"
-        "- Files: `data/study.json` (all settings and metrics), `data/table_i.csv` and `data/sensitivity.csv` (one row per run).\n"
+        + _tuned_settings(s)
+        + "- Everything else is the library's default: the conditions above, the gains, the figure-8.\n"
+        "- Files: `data/study.json` (all settings and metrics), `data/table_i.csv`, `data/sensitivity.csv` and "
+        "`data/tuned_table_i.csv` (one row per run), `data/maps.csv` (one row per map cell and law).\n"
         "- Time of each stage: " + ", ".join(f"{k} {_duration(v)}" for k, v in timing.items() if k != "total") + f"; total {_duration(timing['total'])}.\n\n"
         f"Regenerate with `{command}` after `pip install .[plot]`.\n"
     )

@@ -379,7 +379,21 @@ def test_the_tuned_verdicts_and_the_answer_follow_the_data(report):
     none["tuned"]["hydraulic"]["tuned"]["cells"]["acc1"] = None
     assert ranking(law_scores(none["tuned"]["hydraulic"]["tuned"]))[-1] == "acc1"
     hsu = next(c for c in check_tuned_claims(none) if c["key"] == "hsu_hardest")
-    assert "the worst is law 4 (acc1) (no score: no gains met the tuner's constraints)" in hsu["measured"]
+    assert "the worst: " in hsu["measured"] and "law 4 (acc1) (no score: no gains met the tuner's constraints)" in hsu["measured"]
+    # Hsu's law alone without a score under every setup: the worst, alone
+    alone = copy.deepcopy(study)
+    for name in TUNED:
+        cells = alone["tuned"][name]["tuned"]["cells"]
+        some = next(c for c in cells.values() if c is not None)
+        for law in ts.LAWS:
+            cells[law] = None if law == "hsu" else {p: [dict(r, rms_error=1e-3, diverged_at=None) for r in records] for p, records in some.items()}
+    assert {c["key"]: c["verdict"] for c in check_tuned_claims(alone)}["hsu_hardest"] == "reproduced"
+    # ties share their rank: two laws without a score are not ordered by their number
+    from taskspace.report.claims import average_ranks, spearman
+
+    tied = {law: (math.inf if law in ("vel-int", "vel") else float(k)) for k, law in enumerate(ts.LAWS)}
+    assert average_ranks(tied)["vel-int"] == average_ranks(tied)["vel"] == 6.5
+    assert spearman({law: math.inf for law in ts.LAWS}, tied) is None
 
 
 def _tiny(**kw):
@@ -433,3 +447,21 @@ def test_an_interrupted_study_resumes_from_its_finished_trials_with_the_same_num
         assert trained == []
     assert resumed_map == whole_map
     assert resumed_tuned == whole_tuned
+
+
+def test_a_report_resumes_only_from_working_files_of_the_same_study(tmp_path):
+    from taskspace.report import _check_stamp
+
+    said = []
+    work = tmp_path / "out" / ".report-work"
+    _check_stamp(work, QUICK, said.append)
+    assert (work / "stamp.json").exists() and said == []
+    _check_stamp(work, QUICK, said.append)
+    assert said and "resuming" in said[0]
+    with pytest.raises(ts.TaskspaceError, match=r"other settings; delete that folder"):
+        _check_stamp(work, dataclasses.replace(QUICK, tune_trials=3), said.append)
+    stamp = json.loads((work / "stamp.json").read_text())
+    (work / "stamp.json").write_text(json.dumps({**stamp, "code_sha256": "0" * 64}))
+    with pytest.raises(ts.TaskspaceError, match=r"another version of taskspace"):
+        build_report(tmp_path / "out", quick=True)
+    assert not (tmp_path / "out" / "README.md").exists()

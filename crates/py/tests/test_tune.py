@@ -161,6 +161,10 @@ def test_warm_start_gains_are_tried_right_after_the_defaults(acc1):
     assert r.trials[1].score == pytest.approx(acc1.best.score, rel=1e-12)
     assert r.best.score <= acc1.best.score
     assert r.setup["warm_start"] == [r.trials[1].params]
+    # a point queued already (the same gains twice, or the default gains) is not queued again
+    again = tuned("acc1", trials=2, warm_start=[acc1.gains, acc1.gains, ts.default_gains()], heldout_runs=False)
+    assert again.setup["warm_start"] == [r.trials[1].params]
+    assert again.heldout is None and again.heldout_default is None and "held-out seeds not run" in again.summary()
     # clipped into the search range, like the default gains
     far = dict(acc1.gains, kp=1e7)
     assert tuned("acc1", trials=2, warm_start=[far]).trials[1].params["kp"] == tuning.PARAMETERS["kp"].high

@@ -48,6 +48,7 @@ import json
 import math
 import os
 import statistics
+import threading
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -79,6 +80,8 @@ def diverged_error(robot: Robot, trajectory: Mapping[str, Any]) -> float:
     2.5 x the trajectory's size, at least 0.1 x the arm's reach (``taskspace_sim::DivergenceLimits``); 0.5 m on
     the default 0.2 m figure-8."""
     return _native.divergence_task_error(robot, json.dumps(dict(trajectory), allow_nan=False))
+
+_WARNINGS_LOCK = threading.Lock()
 
 #: Every feedback gain is multiplied by this in the gain-margin runs.
 GAIN_MARGIN = 1.5
@@ -253,9 +256,9 @@ class TuneResult:
     #: Parameters of ``best`` within 2 % of an end of their range: ``{"kp": "upper"}``.
     on_edge: dict
     #: Held-out evaluation of the tuned gains and of the default gains: score, RMS per speed (median over the
-    #: held-out seeds), divergences and the largest effort (see :func:`tune`).
+    #: held-out seeds), divergences and the largest effort (see :func:`tune`); ``None`` without held-out runs.
     heldout: Optional[dict]
-    heldout_default: dict
+    heldout_default: Optional[dict]
     #: The default gains' own trial (trial 0) on the training seeds.
     default: TrialResult
     #: Every trial, in order.
@@ -285,13 +288,17 @@ class TuneResult:
         if not self.default.feasible:
             # a lower default score from gains that break a constraint is no benchmark for the tuned ones
             default += f", infeasible: {self._broken(self.default)}"
-        held_default = mm(self.heldout_default["score"])
-        if self.heldout_default["diverged"]:
-            runs = len(self.heldout_default["seeds"]) * len(self.setup["periods"])
-            held_default += f", {self.heldout_default['diverged']} of {runs} runs diverged"
+        if self.heldout is None:
+            held = "held-out seeds not run; "
+        else:
+            held_default = mm(self.heldout_default["score"])
+            if self.heldout_default["diverged"]:
+                runs = len(self.heldout_default["seeds"]) * len(self.setup["periods"])
+                held_default += f", {self.heldout_default['diverged']} of {runs} runs diverged"
+            held = f"held-out score {mm(self.heldout['score'])} (default {held_default}); "
         return (
             f"{self.law}: trial {b.number} {_fmt(b.params)}: training score {mm(b.score)} (default {default}); "
-            f"held-out score {mm(self.heldout['score'])} (default {held_default}); "
+            f"{held}"
             f"effort {b.effort:.4f} of bound {self.setup['effort_bound']}; binding: {binds}; on the range's edge: {edge}"
         )
 
@@ -473,6 +480,7 @@ def tune(
     gain_margin: float = GAIN_MARGIN,
     base_gains: Optional[Mapping[str, Any]] = None,
     warm_start: Iterable[Mapping[str, Any]] = (),
+    heldout_runs: bool = True,
     executor=None,
     max_workers: Optional[int] = None,
     journal: Optional[Union[str, "os.PathLike[str]"]] = None,
@@ -486,7 +494,9 @@ def tune(
     ``effort_bound``, ``gain_margin``: the constraints (see :data:`EFFORT_BOUND`, :data:`GAIN_MARGIN`).
     ``base_gains``: the gains the search starts from and that are not tuned (default the robot's defaults).
     ``warm_start``: further gains of this law (for example those tuned for a neighbouring condition) tried right
-    after the default gains, each as the nearest point of the search space; they take trials from the budget.
+    after the default gains, each as the nearest point of the search space (a point already queued is not queued
+    again); they take trials from the budget. ``heldout_runs``: ``False`` skips the held-out runs (``heldout``
+    and ``heldout_default`` are then ``None``), for a caller that evaluates the held-out seeds itself.
     ``executor``, ``max_workers``: as for :func:`taskspace.sweep`. ``journal``: a file that keeps the finished
     trials (resumable). ``progress(done, trials, best)``: called after each trial.
 
@@ -520,7 +530,11 @@ def tune(
     diverged_as = diverged_error(robot, checked["trajectory"])
     _native.Controller(name, robot.model, robot.task_frame, base)
     space = search_space(name)
-    starts = [_params_of(name, dict(g), base) for g in warm_start]
+    starts = []
+    for g in warm_start:
+        params = _params_of(name, dict(g), base)
+        if params not in starts and params != _params_of(name, base, base):
+            starts.append(params)
     optuna = _optuna()
 
     setup = {
@@ -543,7 +557,8 @@ def tune(
     store = _Journal(journal, setup) if journal is not None else None
     run = dict(robot=robot, condition=cond, periods=periods, trajectory=trajectory, executor=executor, max_workers=max_workers)
 
-    with warnings.catch_warnings():
+    # catch_warnings swaps the process's filter list, so tunings in several threads take turns here.
+    with _WARNINGS_LOCK, warnings.catch_warnings():
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)  # multivariate TPE is "experimental"
         sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=max(1, min(10, trials // 3)), multivariate=True)
     study = optuna.create_study(direction="minimize", sampler=sampler)
@@ -608,8 +623,11 @@ def tune(
                 on_edge[p.name] = "upper"
     # Held-out: the default gains always, the tuned gains when there are any (no gain-margin runs).
     held_run = dict(run, kind="nominal", factor=1.0)
-    heldout_default = _heldout(_run_trial(name, default.gains, seeds=held, **held_run), held, periods, diverged_as)
-    heldout = None if best is None else _heldout(_run_trial(name, best.gains, seeds=held, **held_run), held, periods, diverged_as)
+    heldout_default, heldout = None, None
+    if heldout_runs:
+        heldout_default = _heldout(_run_trial(name, default.gains, seeds=held, **held_run), held, periods, diverged_as)
+        if best is not None:
+            heldout = _heldout(_run_trial(name, best.gains, seeds=held, **held_run), held, periods, diverged_as)
     return TuneResult(
         law=name,
         gains=None if best is None else best.gains,

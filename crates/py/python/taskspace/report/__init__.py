@@ -5,13 +5,15 @@ motion, contact and windup, identification) rerun in simulation and written as M
     python -m taskspace report --out /tmp/report --quick                  # the reduced study of the test suite
     python -m taskspace report --out big --scale full --scheduler HOST:8786   # at cluster scale, on Dask
 
-Stages: :mod:`.study` runs the experiments, :mod:`.claims` checks the paper's conclusions against them,
-:mod:`.figures` draws, :mod:`.document` writes. Needs matplotlib (``pip install .[plot]``).
+Stages: :mod:`.study` runs the experiments (with :mod:`.tuned`, Table I at each law's tuned gains, and
+:mod:`.maps`, the regime maps), :mod:`.claims` checks the paper's conclusions against them, :mod:`.figures`
+draws, :mod:`.document` and :mod:`.document_tuned` write. Needs matplotlib and Optuna (``pip install ".[all]"``).
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import json
 import os
@@ -20,11 +22,12 @@ import tempfile
 from pathlib import Path
 from typing import Callable, Optional, Union
 
+from .. import _native
 from .claims import check_claims, check_tuned_claims
-from .document import COMMAND, render
+from .document import render
 from .study import COMMITTED, FULL, METRIC_KEYS, QUICK, SCALES, StudySettings, run_study
 
-__all__ = ["COMMAND", "COMMITTED", "FULL", "QUICK", "SCALES", "StudySettings", "build_report"]
+__all__ = ["COMMITTED", "FULL", "QUICK", "SCALES", "StudySettings", "build_report"]
 
 #: The report's Markdown, in its directory (next to `figures/` and `data/`).
 REPORT_FILE = "README.md"
@@ -75,17 +78,52 @@ def _tuned_csv(study: dict) -> str:
 
 
 def _maps_csv(study: dict) -> str:
-    """Every map cell's tuned held-out score per law (empty: no gains met the constraints), and its winner."""
+    """Every map cell's tuned held-out score per law (empty: no gains met the constraints, or a held-out run
+    diverged: ``heldout_diverged`` counts them), and its winner."""
     buf = io.StringIO()
     writer = csv.writer(buf)
-    writer.writerow(("map", "x", "x_value", "y", "y_value", "law", "heldout_score", "winner", "winner_3_8"))
+    writer.writerow(("map", "x", "x_value", "y", "y_value", "law", "heldout_score", "heldout_diverged", "winner", "winner_3_8"))
     for name, regime in study["maps"].items():
         for i, column in enumerate(regime["cells"]):
             for j, c in enumerate(column):
                 for law, entry in c["laws"].items():
                     score = "" if entry["score"] is None else entry["score"]
-                    writer.writerow((name, regime["x"]["name"], regime["x"]["values"][i], regime["y"]["name"], regime["y"]["values"][j], law, score, c["winner"] or "", c["model_based"]["winner"] or ""))
+                    writer.writerow((
+                        name, regime["x"]["name"], regime["x"]["values"][i], regime["y"]["name"], regime["y"]["values"][j],
+                        law, score, entry["heldout_diverged"], c["winner"] or "", c["model_based"]["winner"] or "",
+                    ))
     return buf.getvalue()
+
+
+def _stamp(settings: StudySettings) -> dict:
+    """What the working files of a report depend on: the settings and the code (the package's version and the
+    SHA-256 of its native library and Python sources)."""
+    package = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for path in sorted([*package.rglob("*.py"), *package.glob("_native*")]):
+        digest.update(path.relative_to(package).as_posix().encode())
+        digest.update(path.read_bytes())
+    return {"settings": settings.to_dict(), "taskspace": _native.__version__, "code_sha256": digest.hexdigest()}
+
+
+def _check_stamp(work: Path, settings: StudySettings, progress) -> None:
+    """Resumes from ``work`` only if the same settings and code wrote it: else refuses, naming the folder (the
+    trials and runs there belong to another study)."""
+    stamp = json.loads(json.dumps(_stamp(settings)))
+    path = work / "stamp.json"
+    if work.exists():
+        found = json.loads(path.read_text()) if path.exists() else None
+        if found != stamp:
+            what = "other settings" if found and found["settings"] != stamp["settings"] else "another version of taskspace"
+            raise _native.TaskspaceError(
+                f"report: {work} holds the unfinished runs of a report with {what}; delete that folder to start over, "
+                "or finish that report with the same command and version"
+            )
+        if progress:
+            progress(f"resuming from the finished tuning trials and runs in {work}")
+        return
+    work.mkdir(parents=True)
+    path.write_text(json.dumps(stamp, indent=1) + "\n")
 
 
 def build_report(
@@ -106,9 +144,11 @@ def build_report(
     The report is assembled in a temporary directory and moved into ``out`` only when complete, replacing the
     files of an earlier report and leaving every other file there alone. Returns the path of the report's
     Markdown."""
-    from ..analysis import _figure_class  # fails early, before minutes of runs, when matplotlib is missing
+    from ..analysis import _figure_class  # fail early, before minutes of runs, when matplotlib or Optuna is missing
+    from ..tune import _optuna
 
     _figure_class()
+    _optuna()
     given = os.fspath(out)
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -120,12 +160,11 @@ def build_report(
         raise ValueError(f"report: scale must be one of {sorted(SCALES)}, got {scale!r}")
     settings = settings or SCALES[scale]
     work = out / WORK_DIR
-    if work.exists() and progress:
-        progress(f"resuming from the finished tuning trials and runs in {work}")
+    _check_stamp(work, settings, progress)
     study, runs = run_study(settings, progress=progress, work=work, executor=executor)
     claims = check_claims(study)
     study["claims"] = claims
-    tuned_claims = check_tuned_claims(study)
+    tuned_claims = {kind: check_tuned_claims(study, kind) for kind in ("default", "tuned")}
     study["tuned_claims"] = tuned_claims
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=".report-", dir=out.parent) as tmp:

@@ -2,8 +2,9 @@
 is computed here from the data, so a rerun with other settings cannot leave a stale sentence behind.
 
 Summaries of a Table I cell are over the seeds: the median RMS of the runs that did not diverge, and how many
-diverged. A law's score under a condition is the mean over the three speeds of its cells' medians (a cell with a
-diverged run scores infinity), and laws are ranked by score, best first.
+diverged. A law's score under a condition is the mean over the table's speeds of its cells' medians (a cell with a
+diverged run, or a law without gains that met the tuner's constraints, scores infinity), and laws are ranked by
+score, best first; laws with equal scores share their average rank in the Spearman correlation.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 from ..sim import LAWS, PAPER_PERIODS
 from .study import PAPER_TABLE_I
 
-__all__ = ["Claim", "cell", "check_claims", "check_tuned_claims", "tuned_tables", "law_scores", "paper_order", "paper_scores", "ranking", "shape_distortion", "spearman", "sweep_cell"]
+__all__ = ["Claim", "cell", "check_claims", "check_tuned_claims", "tuned_tables", "law_scores", "paper_order", "paper_scores", "ranking", "rho_text", "shape_distortion", "spearman", "sweep_cell"]
 
 #: The laws that premultiply the null-space term by M (the paper's 3, 4 and 8), and the pairs that differ only
 #: in that (4 vs 5, 8 vs 7).
@@ -61,9 +62,9 @@ def law_scores(table: dict, key: str = "rms_error") -> dict:
     return scores
 
 
-def paper_scores() -> dict:
-    """The paper's Table I as law scores (mean over the speeds, m)."""
-    return {law: float(np.mean([PAPER_TABLE_I[p][i] for p in PAPER_PERIODS])) for i, law in enumerate(LAWS)}
+def paper_scores(periods: Sequence[float] = PAPER_PERIODS) -> dict:
+    """The paper's Table I as law scores: the mean over ``periods`` (default all three speeds, m)."""
+    return {law: float(np.mean([PAPER_TABLE_I[float(p)][i] for p in periods])) for i, law in enumerate(LAWS)}
 
 
 def paper_order() -> str:
@@ -76,13 +77,35 @@ def ranking(scores: dict, laws: Sequence[str] = LAWS) -> list:
     return sorted(laws, key=lambda law: (scores[law], NUMBER[law]))
 
 
-def spearman(a: dict, b: dict) -> float:
-    """Spearman's rank correlation of two law scores (1: same order, -1: reversed)."""
-    ra = {law: i for i, law in enumerate(ranking(a))}
-    rb = {law: i for i, law in enumerate(ranking(b))}
-    n = len(LAWS)
-    d2 = sum((ra[law] - rb[law]) ** 2 for law in LAWS)
-    return 1.0 - 6.0 * d2 / (n * (n * n - 1))
+def average_ranks(scores: dict) -> dict:
+    """Each law's rank by score (0 the best); laws with equal scores (for example several without a score,
+    infinity) share the mean of their places."""
+    order = ranking(scores)
+    ranks, i = {}, 0
+    while i < len(order):
+        j = i
+        while j + 1 < len(order) and scores[order[j + 1]] == scores[order[i]]:
+            j += 1
+        for law in order[i : j + 1]:
+            ranks[law] = (i + j) / 2.0
+        i = j + 1
+    return ranks
+
+
+def spearman(a: dict, b: dict) -> Optional[float]:
+    """Spearman's rank correlation of two law scores (1: same order, -1: reversed), ties at their average rank;
+    ``None`` when one of them ranks every law alike (nothing to correlate)."""
+    ra, rb = average_ranks(a), average_ranks(b)
+    x = np.array([ra[law] for law in LAWS])
+    y = np.array([rb[law] for law in LAWS])
+    x, y = x - x.mean(), y - y.mean()
+    denominator = math.sqrt(float(x @ x) * float(y @ y))
+    return None if denominator == 0.0 else float(x @ y) / denominator
+
+
+def rho_text(rho: Optional[float]) -> str:
+    """A Spearman correlation as the report writes it."""
+    return "undefined (every law tied)" if rho is None else f"{rho:+.2f}"
 
 
 def _ratio(a: float, b: float) -> Optional[float]:
@@ -158,10 +181,12 @@ def _law5_best(tables: dict, names: Sequence[str]) -> Claim:
         scores = law_scores(tables[name])
         overall = ranking(scores)
         model_based = ranking(scores, LAWS[2:])
-        ranks[name] = (overall.index("acc2") + 1, model_based.index("acc2") + 1)
+        # A law without a score is not ranked (it is tied last with every other law without one).
+        ranks[name] = (None, None) if math.isinf(scores["acc2"]) else (overall.index("acc2") + 1, model_based.index("acc2") + 1)
+        rank = "no rank" if ranks[name][0] is None else f"rank {ranks[name][0]} of 8 and {ranks[name][1]} of the 6 model-based laws 3-8"
         parts.append(
-            f"`{name}`: law 5 scores {_score(tables[name], scores, 'acc2')}, rank {ranks[name][0]} of 8 and {ranks[name][1]} "
-            f"of the 6 model-based laws 3-8; the best is {_name(overall[0])} with {_score(tables[name], scores, overall[0])}"
+            f"`{name}`: law 5 scores {_score(tables[name], scores, 'acc2')}, {rank}; the best is {_name(overall[0])} with "
+            f"{_score(tables[name], scores, overall[0])}"
         )
     if all(r[0] == 1 for r in ranks.values()):
         verdict = "reproduced"
@@ -181,21 +206,30 @@ def _law5_best(tables: dict, names: Sequence[str]) -> Claim:
     )
 
 
+def _worst(scores: dict) -> list:
+    """The laws with the largest score (several when they tie, e.g. without a score)."""
+    top = max(scores.values())
+    return [law for law in LAWS if scores[law] == top]
+
+
 def _hsu_hardest(tables: dict, names: Sequence[str]) -> Claim:
     parts, ranks = [], {}
     for name in names:
         scores = law_scores(tables[name])
         order = ranking(scores)
-        ranks[name] = order.index("hsu") + 1
+        worst = _worst(scores)
+        ranks[name] = ("worst" if worst == ["hsu"] else "tied worst") if "hsu" in worst else order.index("hsu") + 1
+        where = ranks[name] if isinstance(ranks[name], str) else f"rank {ranks[name]} of 8"
         parts.append(
-            f"`{name}`: Hsu's law scores {_score(tables[name], scores, 'hsu')}, rank {ranks[name]} of 8; the worst is "
-            f"{_name(order[-1])} ({_score(tables[name], scores, order[-1])})"
+            f"`{name}`: Hsu's law scores {_score(tables[name], scores, 'hsu')}, {where}; the worst: "
+            + ", ".join(f"{_name(l)} ({_score(tables[name], scores, l)})" for l in worst)
         )
-    worst = [n for n, r in ranks.items() if r == 8]
-    if len(worst) == len(ranks):
+    alone = [n for n, r in ranks.items() if r == "worst"]
+    tied = [n for n, r in ranks.items() if r == "tied worst"]
+    if len(alone) == len(ranks):
         verdict = "reproduced"
-    elif worst:
-        verdict = "partly reproduced: worst only under " + ", ".join(f"`{n}`" for n in worst)
+    elif alone or tied:
+        verdict = "partly reproduced: worst " + ("only" if alone else "(tied)") + " under " + ", ".join(f"`{n}`" for n in alone + tied)
     else:
         verdict = "not reproduced"
     return Claim(
@@ -325,7 +359,10 @@ def _noise_sensitivity(study: dict) -> Optional[Claim]:
     best_velocity = min(GROUPS["velocity"], key=lambda l: (at_hi[l], NUMBER[l]))
     best_model = min(LAWS[2:], key=lambda l: (at_hi[l], NUMBER[l]))
     beaten = at_hi[best_model] < at_hi[best_velocity]
-    if most == "velocity" and beaten:
+    all_diverged = math.isinf(at_hi[best_model]) and math.isinf(at_hi[best_velocity])
+    if all_diverged:
+        verdict = "not measured: every law diverged at the largest noise"
+    elif most == "velocity" and beaten:
         verdict = "reproduced"
     elif most == "velocity":
         verdict = f"partly reproduced: the velocity laws grow fastest with noise but remain the best at {hi:g}x"
@@ -338,8 +375,8 @@ def _noise_sensitivity(study: dict) -> Optional[Claim]:
         measured=(
             f"Mean growth factor of the RMS error from the condition's noise to {hi:g} times it (same gains, fast figure-8), by group: {text}. "
             f"At {hi:g} times the noise the best velocity law, {_name(best_velocity)}, scores {_mm(at_hi[best_velocity])} (median over the seeds) "
-            f"and the best model-based law, {_name(best_model)}, {_mm(at_hi[best_model])}: the velocity laws "
-            + ("are no longer the best." if beaten else "are still the best.")
+            f"and the best model-based law, {_name(best_model)}, {_mm(at_hi[best_model])}: "
+            + ("every law diverged there." if all_diverged else "the velocity laws " + ("are no longer the best." if beaten else "are still the best."))
         ),
         verdict=verdict,
         factor={k: (None if v is None or math.isinf(v) else v) for k, v in factor.items()},
@@ -351,14 +388,21 @@ def _finite(x: float) -> Optional[float]:
     return x if math.isfinite(x) else None
 
 
-def _ordering(tables: dict, names: Sequence[str]) -> Claim:
-    paper = paper_scores()
+def _ordering(tables: dict, names: Sequence[str], periods: Sequence[float] = PAPER_PERIODS) -> Claim:
+    """The Spearman correlation of each table's law scores with the paper's at the same ``periods``."""
+    paper = paper_scores(periods)
     rhos = {name: spearman(law_scores(tables[name]), paper) for name in names}
-    text = ", ".join(f"`{n}` {rho:+.2f}" for n, rho in rhos.items())
+    text = ", ".join(f"`{n}` {rho_text(rho)}" for n, rho in rhos.items())
     vel_text = "; ".join(
         f"`{n}` " + ", ".join(f"{NUMBER[l]}) {_score(tables[n], law_scores(tables[n]), l)}" for l in GROUPS["velocity"]) for n in names
     )
-    verdict = "reproduced" if min(rhos.values()) > 0.7 else ("partly reproduced" if max(rhos.values()) > 0.3 else "not reproduced")
+    measured_rhos = [r for r in rhos.values() if r is not None]
+    if not measured_rhos:
+        verdict = "not measured"
+    elif len(measured_rhos) == len(rhos) and min(measured_rhos) > 0.7:
+        verdict = "reproduced"
+    else:
+        verdict = "partly reproduced" if max(measured_rhos) > 0.3 else "not reproduced"
     return Claim(
         key="ordering",
         title="The order of the laws in Table I",
@@ -370,53 +414,61 @@ def _ordering(tables: dict, names: Sequence[str]) -> Claim:
 
 
 def _velocity_gain(study: dict) -> Optional[Claim]:
-    """What stops each law's gains at its tuned optimum on the default arm: for the velocity laws, a constraint
-    (the effort budget: chatter from amplified noise; the gain margin: stability) or the search range."""
+    """Whether the velocity laws' task gain is what a constraint stops at their tuned optimum (on the default
+    arm): the trials that scored better with a higher K_p broke a constraint (the effort budget: chatter from
+    amplified noise; the gain margin or divergence: stability), where laws 3-8 are stopped by the end of the K_p
+    range or by no constraint."""
     tuned = study.get("tuned", {})
     names = [n for n in TUNED if n in tuned]
     if not names:
         return None
-    parts, bounded = [], {}
+    parts, velocity, others = [], [], []
     for name in names:
         tuning = tuned[name]["tuning"]
-        for law in GROUPS["velocity"]:
-            t = tuning[law]
-            # No feasible gains anywhere in the range: the constraints bound it everywhere.
-            bounded[(name, law)] = t["gains"] is None or (bool(t["binding"]) and t["on_edge"].get("kp") != "upper")
         text = []
         for law in LAWS:
             t = tuning[law]
             if t["gains"] is None:
                 text.append(f"{NUMBER[law]} no gains met the constraints")
                 continue
-            why = ", ".join(t["binding"]) or "no constraint"
-            edge = " (K_p at the top of its range)" if t["on_edge"].get("kp") == "upper" else ""
-            text.append(f"{NUMBER[law]} {why}{edge}")
+            higher = t["higher_kp"]
+            stopped = bool(higher["broke"]) and t["on_edge"].get("kp") != "upper"
+            (velocity if law in GROUPS["velocity"] else others).append(stopped)
+            if t["on_edge"].get("kp") == "upper":
+                why = "K_p at the top of its range"
+            elif higher["broke"]:
+                why = f"{higher['trials']} better trials at a higher K_p broke " + ", ".join(f"{k} ({v})" for k, v in higher["broke"].items())
+            else:
+                why = "no better trial at a higher K_p broke a constraint"
+            text.append(f"{NUMBER[law]} K_p {t['params']['kp']:.3g}: {why}")
         parts.append(f"`{name}`: " + "; ".join(text))
-    share = sum(bounded.values()) / len(bounded)
-    verdict = "reproduced" if share == 1.0 else ("partly reproduced" if share > 0 else "not reproduced")
+    if not velocity:
+        verdict = "not measured: the velocity laws have no tuned gains"
+    elif all(velocity) and not any(others):
+        verdict = "reproduced"
+    elif any(velocity):
+        verdict = "partly reproduced" + ("" if not any(others) else ": some model-based laws are stopped by a constraint too")
+    else:
+        verdict = "not reproduced"
     return Claim(
         key="velocity_gain",
         title="The velocity laws are limited by how high their gain can go",
         paper='"the velocity based controllers could not realize a higher task gain due to too high velocity gains and also noise in the velocity measurements" (Sec. V).',
-        measured=(
-            "What the trials that scored better than each law's tuned optimum broke (the binding constraint), per law: "
-            + ". ".join(parts) + "."
-        ),
+        measured="At each law's tuned optimum, what stops a higher task gain K_p: " + ". ".join(parts) + ".",
         verdict=verdict,
-        bounded={f"{n}/{l}": v for (n, l), v in bounded.items()},
     )
 
 
-def _tuned_null_space(study: dict) -> Optional[Claim]:
-    """Null-space drift at tuned gains (held-out seeds) of the laws that premultiply by M against their pairs."""
+def _null_space_of(study: dict, kind: str) -> Optional[Claim]:
+    """Null-space drift on the held-out seeds of the tuned setups (``kind``: ``tuned`` or ``default`` gains) of
+    the laws that premultiply by M against their pairs."""
     tuned = study.get("tuned", {})
     names = [n for n in TUNED if n in tuned]
     if not names:
         return None
     parts, ratios = [], {}
     for name in names:
-        cells = tuned[name]["tuned"]["cells"]
+        cells = tuned[name][kind]["cells"]
         drift = {}
         for law in LAWS:
             medians = [] if cells[law] is None else [cell(records, "null_space_drift")["median"] for records in cells[law].values()]
@@ -424,66 +476,79 @@ def _tuned_null_space(study: dict) -> Optional[Claim]:
         ratios[name] = {f"{a}/{b}": (None if None in (drift[a], drift[b]) else _ratio(drift[a], drift[b])) for a, b in M_PAIRS}
         fmt = lambda l: f"{_name(l)} " + ("—" if drift[l] is None else f"{drift[l]:.3f}")  # noqa: E731
         parts.append(f"`{name}`: with M " + ", ".join(fmt(l) for l in M_PREMULTIPLIED) + "; without " + ", ".join(fmt(l) for l in ("acc2", "dyn1", "khatib")) + " rad")
-    values = [r for rs in ratios.values() for r in rs.values()]
-    larger = [r is not None and r > 3.0 for r in values]
-    verdict = "reproduced" if all(larger) else ("partly reproduced" if any(larger) else "not reproduced")
+    values = [r for rs in ratios.values() for r in rs.values() if r is not None]
+    if not values:
+        verdict = "not measured"
+    elif len(values) == 2 * len(names) and all(r > 3.0 for r in values):
+        verdict = "reproduced"
+    else:
+        verdict = "partly reproduced" if any(r > 3.0 for r in values) else "not reproduced"
     return Claim(
         key="null_space",
         title="Premultiplying the null-space term by M gives strange null-space motion",
         paper="Laws 3, 4 and 8 showed strange null-space movement, most likely from an inaccurate M (Sec. V).",
-        measured="Median null-space drift |q(end) - q(start)| at tuned gains, held-out seeds (median over speeds): " + "; ".join(parts) + ".",
+        measured=f"Median null-space drift |q(end) - q(start)| at {kind} gains, held-out seeds (median over speeds; the claim needs "
+        "laws 4 and 8 above 3 x laws 5 and 7): " + "; ".join(parts) + ".",
         verdict=verdict,
         ratios=ratios,
     )
 
 
-def _tuned_skew(study: dict) -> Optional[Claim]:
-    """The shape distortion (:func:`shape_distortion`) of the slowest figure-8 at tuned gains (first held-out
-    seed), per group."""
+def _skew_of(study: dict, kind: str) -> Optional[Claim]:
+    """The shape distortion (:func:`shape_distortion`) of the slowest figure-8 on the first held-out seed of the
+    tuned setups (``kind``: ``tuned`` or ``default`` gains), per group."""
     tuned = study.get("tuned", {})
     names = [n for n in TUNED if n in tuned]
     if not names:
         return None
     parts, wins = [], []
     for name in names:
-        paths = tuned[name]["paths"]
+        paths = tuned[name]["paths" if kind == "tuned" else "paths_default"]
         skew = {law: None if paths[law] is None else shape_distortion(paths[law]["distortion"]) for law in LAWS}
         groups = {g: (None if any(skew[l] is None for l in laws) else float(np.mean([skew[l] for l in laws]))) for g, laws in GROUPS.items()}
-        wins.append(groups["torque"] is not None and all(groups[o] is None or groups["torque"] > groups[o] for o in ("velocity", "acceleration")))
+        if None not in groups.values():
+            wins.append(all(groups["torque"] > groups[o] for o in ("velocity", "acceleration")))
         parts.append(f"`{name}`: " + ", ".join(f"{g} {'—' if v is None else f'{v:.3f}'}" for g, v in groups.items()))
-    verdict = "reproduced" if all(wins) else ("partly reproduced" if any(wins) else "not reproduced")
+    if not wins:
+        verdict = "not measured"
+    elif len(wins) == len(names) and all(wins):
+        verdict = "reproduced"
+    else:
+        verdict = "partly reproduced" if any(wins) else "not reproduced"
     return Claim(
         key="skew",
         title="The torque-based laws skew the figure-8",
         paper='"In torque based control (controllers 6-8), we observed a slightly skewed figure 8 pattern" (Sec. V).',
         measured=(
-            "Shape distortion (shear |P_12| plus rotation |θ|, as above) of the slowest figure-8 at tuned gains, first "
-            "held-out seed, mean per group (— where a law of the group has no tuned gains or its path is mirrored): "
-            + "; ".join(parts) + "."
+            f"Shape distortion (shear |P_12| plus rotation |θ|, as above) of the slowest figure-8 at {kind} gains, first "
+            "held-out seed, mean per group (—: a law of the group has no gains, diverged or mirrored the path; such a "
+            "setup does not count): " + "; ".join(parts) + "."
         ),
         verdict=verdict,
     )
 
 
-def tuned_tables(study: dict) -> dict:
-    """The tuned Table I of each setup (held-out seeds), by setup key."""
-    return {key: setup["tuned"] for key, setup in study.get("tuned", {}).items()}
+def tuned_tables(study: dict, kind: str = "tuned") -> dict:
+    """The Table I of each tuned setup on its held-out seeds at ``kind`` (``tuned`` or ``default``) gains."""
+    return {key: setup[kind] for key, setup in study.get("tuned", {}).items()}
 
 
-def check_tuned_claims(study: dict) -> list:
-    """The paper's conclusions checked again with every law at its own tuned gains (the setups on the default
-    arm), in the order of :func:`check_claims`; keys as there, plus ``velocity_gain``."""
-    tables = tuned_tables(study)
+def check_tuned_claims(study: dict, kind: str = "tuned") -> list:
+    """The paper's conclusions checked on the tuned setups of the default arm (:data:`TUNED`), held-out seeds,
+    with every law at its own tuned gains (``kind="tuned"``), or at the default gains on the same seeds and
+    conditions (``kind="default"``: what tuning alone changes); keys as in :func:`check_claims`, plus
+    ``velocity_gain`` at tuned gains."""
+    tables = tuned_tables(study, kind)
     names = [n for n in TUNED if n in tables]
     if not names:
         return []
     claims = [
         _law5_best(tables, names),
         _hsu_hardest(tables, names),
-        _tuned_skew(study),
-        _tuned_null_space(study),
-        _velocity_gain(study),
-        _ordering(tables, names),
+        _skew_of(study, kind),
+        _null_space_of(study, kind),
+        _velocity_gain(study) if kind == "tuned" else None,
+        _ordering(tables, names, study["settings"]["tune_periods"]),
     ]
     return [c for c in claims if c is not None]
 

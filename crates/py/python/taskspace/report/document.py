@@ -12,10 +12,8 @@ from .claims import NUMBER, cell, law_scores, paper_order, ranking, shape_distor
 from .document_tuned import arms_section, maps_section, tuned_answer, tuned_section
 from .study import PAPER_TABLE_I, TABLE_CONDITIONS
 
-__all__ = ["COMMAND", "render"]
+__all__ = ["render"]
 
-#: The command that regenerates the committed report.
-COMMAND = "python -m taskspace report --out docs/report"
 
 
 def _command(out: str, scale: str) -> str:
@@ -410,10 +408,10 @@ def _contact_table(scenario: dict) -> str:
         diverged = "—" if r["diverged_at"] is None else f"at {r['diverged_at']:.2f} s: {r['divergence']}"
         untouched = bool(c) and not c.get("disturbed", True)
         recovery = c.get("recovery_time")
-        if recovery is None:
-            recovery_text = "never" if r["diverged_at"] is not None or c else "—"
-        elif untouched:
+        if untouched:
             recovery_text = "no contact"
+        elif recovery is None:
+            recovery_text = "never" if r["diverged_at"] is not None or c else "—"
         elif recovery == 0.0:
             recovery_text = "none needed"
             notes.add("none needed")
@@ -558,10 +556,12 @@ def _tuned_settings(s: dict) -> str:
     )
 
 
-def render(study: dict, claims: list, figures: dict, *, scale: str, out: str, tuned_claims: list = ()) -> str:
+def render(study: dict, claims: list, figures: dict, *, scale: str, out: str, tuned_claims: dict = None) -> str:
     """The whole report as Markdown (figures linked relative to the report); ``out`` is the report's directory
     as given to the command and ``scale`` the study's size (``committed``, ``quick``, ``full``), which the report
-    names as the command that made it. ``tuned_claims``: the conclusions checked at tuned gains."""
+    names as the command that made it. ``tuned_claims``: the conclusions checked on the tuned setups' held-out
+    runs, ``{"default": [...], "tuned": [...]}`` (:func:`.claims.check_tuned_claims`)."""
+    tuned_claims = tuned_claims or {"default": [], "tuned": []}
     quick = scale == "quick"
     s = study["settings"]
     setup = study["setup"]
@@ -587,14 +587,24 @@ def render(study: dict, claims: list, figures: dict, *, scale: str, out: str, tu
         "arm, and why? The eight laws of the paper track a figure-8 with the simulated 7-DOF hydraulic arm under "
         "conditions from ideal to identified models, and each of the paper's conclusions is checked against the numbers.\n\n"
     )
-    tuned_verdicts = {c["key"]: c["verdict"] for c in tuned_claims}
-    w("## Summary\n\n| the paper's conclusion | default gains | each law at its tuned gains |\n|---|---|---|\n")
-    for c in claims:
-        tuned = tuned_verdicts.pop(c["key"], None)
-        w(f"| {c['title']} | **{c['verdict']}** | {'—' if tuned is None else f'**{tuned}**'} |\n")
-    for c in tuned_claims:
-        if c["key"] in tuned_verdicts:
-            w(f"| {c['title']} | — | **{c['verdict']}** |\n")
+    at = {kind: {c["key"]: c["verdict"] for c in tuned_claims[kind]} for kind in ("default", "tuned")}
+    verdict = lambda v: "—" if v is None else f"**{v}**"  # noqa: E731
+    w(
+        "## Summary\n\n| the paper's conclusion | Table I conditions, default gains | tuned setups, default gains | "
+        "tuned setups, each law at its tuned gains |\n|---|---|---|---|\n"
+    )
+    keys = [c["key"] for c in claims] + [c["key"] for c in tuned_claims["tuned"] if c["key"] not in {d["key"] for d in claims}]
+    titles = {c["key"]: c["title"] for c in [*claims, *tuned_claims["tuned"]]}
+    first = {c["key"]: c["verdict"] for c in claims}
+    for key in keys:
+        w(f"| {titles[key]} | {verdict(first.get(key))} | {verdict(at['default'].get(key))} | {verdict(at['tuned'].get(key))} |\n")
+    if tuned_claims["tuned"]:
+        w(
+            "\nThe first column is the default-gain Table I (seeds "
+            f"{_list(s['table_seeds'])}, each identifying again); the other two are the tuned setups of the default arm "
+            "(`hydraulic`, `identified-consistent`, `sarcos`) on their held-out seeds, at the default and at the tuned "
+            "gains, so that the last two columns differ by the tuning alone.\n"
+        )
     w("\n" + _answer(study) + tuned_answer(study))
     w("The evidence for each verdict is in the [Discussion](#discussion).\n\n")
 
@@ -627,7 +637,7 @@ def render(study: dict, claims: list, figures: dict, *, scale: str, out: str, tu
     w(f"\nThe paper's ranking (same scoring), best first: {paper_order()}.\n\n![Table I]({'figures/' + figures['table']})\n\n")
 
     if study.get("tuned"):
-        w(tuned_section(study, list(tuned_claims)) + arms_section(study))
+        w(tuned_section(study, tuned_claims["tuned"]) + arms_section(study))
     if study.get("maps"):
         w(maps_section(study, figures))
     w("## Figures 2 and 3\n\n")
@@ -690,6 +700,6 @@ def render(study: dict, claims: list, figures: dict, *, scale: str, out: str, tu
         "- Files: `data/study.json` (all settings and metrics), `data/table_i.csv`, `data/sensitivity.csv` and "
         "`data/tuned_table_i.csv` (one row per run), `data/maps.csv` (one row per map cell and law).\n"
         "- Time of each stage: " + ", ".join(f"{k} {_duration(v)}" for k, v in timing.items() if k != "total") + f"; total {_duration(timing['total'])}.\n\n"
-        f"Regenerate with `{command}` after `pip install .[plot]`.\n"
+        f"Regenerate with `{command}` after `pip install '.[all]'`.\n"
     )
     return "".join(out)

@@ -8,8 +8,8 @@ from typing import Optional
 
 from ..sim import LAWS
 from ..tune import EFFORT_BOUND, GAIN_MARGIN
-from .claims import NUMBER, TUNED, cell, law_scores, paper_scores, ranking, spearman
-from .maps import tick_label
+from .claims import NUMBER, TUNED, cell, law_scores, paper_scores, ranking, rho_text, spearman
+from .maps import VISION_NOISE, tick_label
 from .study import PAPER_TABLE_I
 
 __all__ = ["arms_section", "maps_section", "tuned_answer", "tuned_section"]
@@ -52,13 +52,16 @@ def _table(setup: dict, periods, paper: bool) -> str:
     return _HEADER + rows
 
 
-def _rankings(setup: dict) -> str:
-    paper = paper_scores()
+def _rankings(setup: dict, periods) -> str:
+    paper = paper_scores(periods)
     parts = []
     for kind in ("default", "tuned"):
         scores = law_scores(setup[kind])
-        parts.append(f"{kind} gains {_order(scores)} (Spearman with the paper's {spearman(scores, paper):+.2f})")
-    return "Ranked by the mean over the speeds of the medians, best first: " + "; ".join(parts) + f"; the paper's {_order(paper)}."
+        parts.append(f"{kind} gains {_order(scores)} (Spearman with the paper's {rho_text(spearman(scores, paper))})")
+    return (
+        "Ranked by the mean over the speeds of the medians (a law without a score, tied last), best first: "
+        + "; ".join(parts) + f"; the paper's {_order(paper)}."
+    )
 
 
 def _gains_table(setup: dict) -> str:
@@ -113,7 +116,7 @@ def tuned_section(study: dict, tuned_claims: list) -> str:
         setup = tuned[name]
         out.append(f"### `{name}`\n\n")
         out.append(_table(setup, study["settings"]["tune_periods"], paper=True))
-        out.append("\n" + _rankings(setup) + "\n\n")
+        out.append("\n" + _rankings(setup, study["settings"]["tune_periods"]) + "\n\n")
         out.append(_gains_table(setup) + "\n")
     out.append("### The paper's conclusions at tuned gains\n\n")
     for c in tuned_claims:
@@ -134,10 +137,10 @@ def arms_section(study: dict) -> str:
         setup = tuned[key]
         out.append(f"### {setup['robot_name']}, `{setup['condition']['name']}`\n\n")
         out.append(_table(setup, study["settings"]["tune_periods"], paper=False))
-        out.append("\n" + _rankings(setup))
+        out.append("\n" + _rankings(setup, study["settings"]["tune_periods"]))
         if reference is not None and setup["condition"]["name"] == "hydraulic":
             rho = spearman(law_scores(setup["tuned"]), reference)
-            out.append(f" Spearman of its tuned ranking with the default arm's under `hydraulic`: {rho:+.2f}.")
+            out.append(f" Spearman of its tuned ranking with the default arm's under `hydraulic`: {rho_text(rho)}.")
         out.append("\n\n" + _gains_table(setup) + "\n")
     return "".join(out)
 
@@ -163,8 +166,8 @@ def _map_table(regime: dict) -> str:
     return head + rows
 
 
-def _velocity_cells(regime: dict) -> list:
-    """The cells whose winner is one of laws 3-8, as ``(x value, y value, winner)``."""
+def _model_based_cells(regime: dict) -> list:
+    """The cells won by one of laws 3-8, as ``(x value, y value, winner)``."""
     out = []
     for i, column in enumerate(regime["cells"]):
         for j, c in enumerate(column):
@@ -184,12 +187,14 @@ def _map_reading(regime: dict) -> str:
         parts.append(f"at {y['label']} {tick_label(y['values'][j], y['name'])}, along {x['label']}: {winners_along([grid[i][j] for i in range(len(x['values']))])}")
     for i in (0, len(x["values"]) - 1):
         parts.append(f"at {x['label']} {tick_label(x['values'][i], x['name'])}, along {y['label']}: {winners_along(grid[i])}")
-    moved = _velocity_cells(regime)
+    moved = _model_based_cells(regime)
     if moved:
         where = ", ".join(f"({tick_label(a, x['name'])}, {tick_label(b, y['name'])}): {NUMBER[w]}" for a, b, w in moved)
         tail = f" A model-based law wins in {len(moved)} of {len(x['values']) * len(y['values'])} cells: {where}."
-    else:
+    elif any(c["winner"] is not None for column in grid for c in column):
         tail = " The velocity laws 1-2 win every cell where a law met the constraints."
+    else:
+        tail = " No law met the constraints in any cell."
     return "Winners (law numbers) " + "; ".join(parts) + "." + tail
 
 
@@ -217,28 +222,43 @@ def _best_of(c: dict, laws) -> Optional[float]:
     return min(scores) if scores else None
 
 
+def _binding_text(c: dict, laws) -> str:
+    """What bound each of ``laws`` in a cell (the constraints that better training trials broke)."""
+    parts = []
+    for law in laws:
+        e = c["laws"][law]
+        if e["gains"] is None:
+            parts.append(f"{NUMBER[law]} no feasible gains")
+        else:
+            parts.append(f"{NUMBER[law]} " + (", ".join(e["binding"]) or "no constraint") + (" (K_p at its top)" if e["on_edge"].get("kp") == "upper" else ""))
+    return "; ".join(parts)
+
+
 def map_mechanism(regime: dict) -> str:
     """Which axis moves the boundary between the velocity laws and laws 3-8, from the cells: along each axis (the
-    other at its first value), how much the best velocity law's score and the best model-based law's change; the
-    axis whose ends change their ratio most is named, with its mechanism (:data:`MECHANISMS`)."""
+    other at its first value), how the best velocity law's score and the best model-based law's change; the axis
+    whose ends change their ratio most is named, with what bound the laws at its far end (their binding
+    constraints) and how that imperfection acts on the two families (:data:`MECHANISMS`, a reading of the laws'
+    equations that the map does not test by itself)."""
     x, y, grid = regime["x"], regime["y"], regime["cells"]
     changes = {}
     for axis, first, last in ((x, grid[0][0], grid[-1][0]), (y, grid[0][0], grid[0][-1])):
         ends = [(_best_of(c, LAWS[:2]), _best_of(c, LAWS[2:])) for c in (first, last)]
-        if any(v is None for pair in ends for v in pair):
+        if len(axis["values"]) < 2 or any(v is None for pair in ends for v in pair):
             continue
         ratio_first, ratio_last = ends[0][0] / ends[0][1], ends[1][0] / ends[1][1]
-        changes[axis["name"]] = (axis, ends, ratio_last / ratio_first)
+        changes[axis["name"]] = (axis, ends, ratio_last / ratio_first, last)
     if not changes:
-        return "At the axes' ends some family has no law that meets the constraints, so no mechanism is singled out."
-    name, (axis, ends, factor) = max(changes.items(), key=lambda kv: abs(math.log(kv[1][2])))
+        return "At the ends of both axes a family has no law with a score, so the map does not single out an axis."
+    name, (axis, ends, factor, far) = max(changes.items(), key=lambda kv: abs(math.log(kv[1][2])))
     (v0, m0), (v1, m1) = ends
     a, b = tick_label(axis["values"][0], name), tick_label(axis["values"][-1], name)
-    direction = "against" if factor > 1 else "for"
+    which = "of the two axes, this one changes it more" if len(changes) == 2 else "the other axis has an end where a family has no score"
     return (
-        f"From {a} to {b} of {axis['label']} the best velocity law goes from {_mm(v0)} to {_mm(v1)} mm and the best of "
-        f"laws 3-8 from {_mm(m0)} to {_mm(m1)} mm, a change of x{factor:.2f} in their ratio, {direction} the velocity "
-        f"laws: of the two axes, this one moves the boundary more. How it acts on the two families: {MECHANISMS[name]}."
+        f"From {a} to {b} of {axis['label']} (the other axis at its first value) the best velocity law goes from {_mm(v0)} "
+        f"to {_mm(v1)} mm and the best of laws 3-8 from {_mm(m0)} to {_mm(m1)} mm: their ratio changes x{factor:.2f}, "
+        f"{'against' if factor > 1 else 'for'} the velocity laws ({which}). At {b}, what bound each law: "
+        f"{_binding_text(far, LAWS)}. How this imperfection acts on the two families, from their equations: {MECHANISMS[name]}."
     )
 
 
@@ -247,38 +267,41 @@ def maps_section(study: dict, figures: dict) -> str:
     s = study["settings"]
     out = [
         "## Which law where: regime maps\n\n",
-        f"Each map varies two imperfections of `{study['maps'][next(iter(study['maps']))]['base']}`. In every cell every law is "
+        "Each map varies two imperfections of its base condition (named under each map). In every cell every law is "
         f"tuned again, with {s['map_trials']} trials on the training seeds {_list(s['map_train_seeds'])} at the "
         f"{s['map_period']:g} s figure-8, warm-started from the law's tuned gains of Table I under the base condition "
         "and from the gains tuned in the cells to its left and below (the constraints as above), and scored on the held-out seeds "
         f"{_list(s['map_heldout_seeds'])}. A cell shows the winner (lowest held-out score), its score in mm and its "
         "margin: the runner-up's score over the winner's; where the winner is a velocity law, also the best of laws 3-8. "
-        "A law without gains that meet the constraints in a cell cannot win it. The task-feedback axis replaces the "
+        "A law without gains that meet the constraints in a cell, or whose tuned gains diverge on a held-out seed "
+        "there, has no score and cannot win it. The task-feedback axis replaces the "
         "task position computed from the joint encoders by a camera at that rate, delivering each frame one frame "
-        "later with 0.2 mm noise per axis.\n\n",
+        f"later with {1e3 * VISION_NOISE:g} mm noise per axis.\n\n",
     ]
     for name, regime in study["maps"].items():
-        out.append(f"### {regime['title']}\n\n![Regime map {name}](figures/{figures['map_' + name]})\n\n")
+        out.append(f"### {regime['title']}\n\nOver `{regime['base']}`.\n\n![Regime map {name}](figures/{figures['map_' + name]})\n\n")
         out.append(_map_table(regime) + "\n")
         out.append(_map_reading(regime) + " " + map_mechanism(regime) + "\n\n")
     return "".join(out)
 
 
-def _best_spearman(study: dict) -> tuple:
-    """The largest Spearman correlation with the paper's ranking over the tuned tables and the map cells."""
-    paper = paper_scores()
-    best = (-math.inf, "")
-    for key, setup in study.get("tuned", {}).items():
-        rho = spearman(law_scores(setup["tuned"]), paper)
-        best = max(best, (rho, f"the tuned Table I under `{key}`"))
-    for name, regime in study.get("maps", {}).items():
+def _paper_ranking(study: dict) -> dict:
+    """How close the tuned tables and the map cells come to the paper's ranking: each one's Spearman correlation
+    with the paper's Table I at the speeds it was scored at (``None`` when every law ties)."""
+    s = study["settings"]
+    tables = {key: spearman(law_scores(setup["tuned"]), paper_scores(s["tune_periods"])) for key, setup in study.get("tuned", {}).items()}
+    cells = []
+    paper = paper_scores((s["map_period"],))
+    for regime in study.get("maps", {}).values():
         for i, column in enumerate(regime["cells"]):
             for j, c in enumerate(column):
                 scores = {law: (math.inf if c["laws"][law]["score"] is None else c["laws"][law]["score"]) for law in LAWS}
-                rho = spearman(scores, paper)
-                where = f"the map cell {regime['x']['label']} {tick_label(regime['x']['values'][i], regime['x']['name'])}, {regime['y']['label']} {tick_label(regime['y']['values'][j], regime['y']['name'])}"
-                best = max(best, (rho, where))
-    return best
+                where = (
+                    f"{regime['title']} at {tick_label(regime['x']['values'][i], regime['x']['name'])}, "
+                    f"{tick_label(regime['y']['values'][j], regime['y']['name'])}"
+                )
+                cells.append((spearman(scores, paper), where))
+    return {"tables": tables, "cells": cells}
 
 
 def tuned_answer(study: dict) -> str:
@@ -292,25 +315,38 @@ def tuned_answer(study: dict) -> str:
         scores = law_scores(setup["tuned"])
         order = ranking(scores)
         first, second = order[0], order[1]
+        if math.isinf(scores[first]):
+            best.append(f"none under `{key}` (no law has a score)")
+            continue
         margin = scores[second] / scores[first] if math.isfinite(scores[second]) and scores[first] > 0 else None
         text = f"law {NUMBER[first]} ({first}) under `{key}` ({_mm(scores[first])} mm"
         text += ")" if margin is None else f", x{margin:.2f} better than law {NUMBER[second]})"
         best.append(text)
     out = "**At tuned gains** (each law tuned by the same procedure, scored on held-out seeds), the best is " + "; ".join(best) + ". "
-    moved = {name: _velocity_cells(regime) for name, regime in study.get("maps", {}).items()}
-    if moved:
-        parts = []
-        for name, cells in moved.items():
-            regime = study["maps"][name]
-            n = len(regime["x"]["values"]) * len(regime["y"]["values"])
-            parts.append(f"{len(cells)} of {n} cells of the map {regime['title']}")
-        out += "The velocity laws stop winning (a law of 3-8 wins) in " + ", ".join(parts) + ". "
-    rho, where = _best_spearman(study)
-    if rho > 0.7:
-        out += f"The paper's ranking appears (Spearman {rho:+.2f}) in {where}.\n\n"
-    else:
+    parts = []
+    for regime in study.get("maps", {}).values():
+        n = len(regime["x"]["values"]) * len(regime["y"]["values"])
+        parts.append(f"{len(_model_based_cells(regime))} of {n} cells of the map {regime['title']}")
+    if parts:
+        out += "A law of 3-8 wins (the velocity laws stop winning) in " + ", ".join(parts) + ". "
+    check = _paper_ranking(study)
+    tables = {k: r for k, r in check["tables"].items() if r is not None}
+    close = [k for k, r in tables.items() if r > 0.7]
+    if close:
+        out += "The paper's ranking appears (Spearman above 0.7) in the tuned Table I under " + ", ".join(f"`{k}`" for k in close) + ". "
+    elif tables:
+        key = max(tables, key=tables.get)
+        out += f"The paper's ranking appears in no tuned Table I: the closest is `{key}` (Spearman {tables[key]:+.2f}). "
+    cells = [(r, w) for r, w in check["cells"] if r is not None]
+    if cells:
+        above = sum(r > 0.7 for r, _w in cells)
+        rho, where = max(cells)
         out += (
-            f"The paper's ranking appears under none of the modelled imperfections: the closest is {where} "
-            f"(Spearman {rho:+.2f}).\n\n"
+            f"In the maps (each cell scored at one speed on {len(study['settings']['map_heldout_seeds'])} held-out seeds, "
+            f"against the paper's ranking at that speed) {above} of {len(cells)} cells have a Spearman correlation above 0.7; "
+            f"the highest, {rho:+.2f}, is {where}. A random order of eight laws passes 0.7 about 3 % of the time, so a "
+            "few such cells are what chance alone gives.\n\n"
         )
+    else:
+        out += "\n\n"
     return out

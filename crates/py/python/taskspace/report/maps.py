@@ -5,9 +5,9 @@ Each cell is a condition: the map's base condition with the two axes' settings a
 cell every law is tuned by :func:`taskspace.tune.tune` with the map's small budget, on the map's training seeds
 at one speed, warm-started from the gains tuned with the full budget under the base condition (the tuned Table
 I) and from those tuned in the cells to its left and below (so the grid is swept in waves of cells with the same
-``i + j``, each wave's tunings side by side), and scored on the held-out seeds the
-tuner reports (the median over those seeds of the RMS error). A law that finds no gains meeting the tuner's
-constraints in a cell has no score there and cannot win it. :func:`winners` reads a cell: the winner, the
+``i + j``, each wave's tunings side by side), and scored on the map's held-out seeds (the median over
+those seeds of the RMS error). A law that finds no gains meeting the tuner's constraints in a cell, or whose
+tuned gains diverge on a held-out seed there, has no score there and cannot win it. :func:`winners` reads a cell: the winner, the
 runner-up and the margin (the runner-up's score over the winner's), and the same among laws 3-8.
 """
 
@@ -16,13 +16,14 @@ from __future__ import annotations
 import concurrent.futures as cf
 import copy
 import json
-import math
+import statistics
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 from .. import _native
-from ..sim import LAWS, condition
+from ..sim import LAWS, condition, experiment_config
+from ..sweeps import sweep
 from ..tune import tune
 
 __all__ = ["MapAxis", "RegimeMap", "apply", "run_maps", "tick_label", "winners"]
@@ -95,7 +96,7 @@ def winners(scores: dict, laws: Sequence[str] = LAWS) -> dict:
     ranked = sorted((law for law in laws if scores.get(law) is not None), key=lambda law: (scores[law], LAWS.index(law)))
     winner = ranked[0] if ranked else None
     runner = ranked[1] if len(ranked) > 1 else None
-    margin = None if runner is None else (scores[runner] / scores[winner] if scores[winner] > 0 else math.inf)
+    margin = None if runner is None or scores[winner] <= 0 else scores[runner] / scores[winner]
     return {"winner": winner, "runner_up": runner, "margin": margin}
 
 
@@ -111,10 +112,9 @@ def _tune_cell_law(law, cond, settings, journal, executor, warm_start) -> dict:
         executor=executor,
         journal=journal,
         warm_start=warm_start,
+        heldout_runs=False,  # run_map scores the held-out seeds itself
     )
     return {
-        "score": None if r.heldout is None else r.heldout["score"],
-        "heldout_diverged": None if r.heldout is None else r.heldout["diverged"],
         "train_score": None if r.best is None else r.best.score,
         "gains": r.gains,
         "params": None if r.best is None else r.best.params,
@@ -123,6 +123,15 @@ def _tune_cell_law(law, cond, settings, journal, executor, warm_start) -> dict:
         "train_seeds": r.setup["train_seeds"],
         "heldout_seeds": r.setup["heldout_seeds"],
     }
+
+
+def _score(records: list) -> dict:
+    """A law's held-out score in a cell: the median RMS over the seeds, ``None`` when a run diverged (as in the
+    tuned Table I, a law that diverges on a held-out seed has no score) or when it has no gains."""
+    diverged = sum(r["diverged_at"] is not None for r in records)
+    if not records or diverged:
+        return {"score": None, "heldout_diverged": diverged}
+    return {"score": statistics.median(r["rms_error"] for r in records), "heldout_diverged": 0}
 
 
 def run_map(m: RegimeMap, settings, *, work: Optional[Path], executor, start: Optional[dict] = None) -> dict:
@@ -135,18 +144,30 @@ def run_map(m: RegimeMap, settings, *, work: Optional[Path], executor, start: Op
     folder = None if work is None else work / "maps" / m.name
     for wave in range(nx + ny - 1):
         cells = [(i, wave - i) for i in range(nx) if 0 <= wave - i < ny]
+        conditions = {(i, j): cell_condition(m, i, j) for i, j in cells}
         with cf.ThreadPoolExecutor(max_workers=len(cells) * len(LAWS)) as jobs:
             futures = {}
             for i, j in cells:
-                cond = cell_condition(m, i, j)
                 for law in LAWS:
                     starts = [(start or {}).get(law)] + [grid[a][b]["laws"][law]["gains"] for a, b in ((i - 1, j), (i, j - 1)) if a >= 0 and b >= 0]
                     starts = [g for g in starts if g is not None]
                     journal = None if folder is None else folder / f"{i}-{j}-{law}.jsonl"
-                    futures[(i, j, law)] = jobs.submit(_tune_cell_law, law, cond, settings, journal, executor, starts)
+                    futures[(i, j, law)] = jobs.submit(_tune_cell_law, law, conditions[(i, j)], settings, journal, executor, starts)
             results = {k: f.result() for k, f in futures.items()}
+        # The held-out runs of the wave's tuned gains, in one sweep (kept for a resumed map).
+        items, keys = [], []
+        for (i, j, law), r in results.items():
+            for seed in settings.map_heldout_seeds:
+                if r["gains"] is not None:
+                    items.append(experiment_config(law, condition=conditions[(i, j)], period=settings.map_period, gains=r["gains"], seed=seed))
+                    keys.append((i, j, law))
+        store = None if folder is None else folder / "heldout.csv"
+        records = sweep(items, executor, out=store, format="csv", dataframe=False, quiet=True) if items else []
+        by_law: dict = {k: [] for k in results}
+        for key, record in zip(keys, records):
+            by_law[key].append(record)
         for i, j in cells:
-            laws = {law: results[(i, j, law)] for law in LAWS}
+            laws = {law: {**_score(by_law[(i, j, law)]), **results[(i, j, law)]} for law in LAWS}
             scores = {law: laws[law]["score"] for law in LAWS}
             grid[i][j] = {"laws": laws, **winners(scores), "model_based": winners(scores, LAWS[2:])}
     return {

@@ -131,7 +131,7 @@ class StudySettings:
     push: dict = field(default_factory=lambda: {"link": "R_EB_link", "force": [0.0, 0.0, -60.0], "start": 5.5, "duration": 0.1})
     #: Overrides of the identification of the identified conditions (none: the library's defaults).
     identification: dict = field(default_factory=dict)
-    #: Worker threads of the sweeps (``None``: one per CPU).
+    #: Threads of the local pool that runs the sweeps, the tunings and the maps (``None``: one per CPU).
     workers: Optional[int] = None
     #: Table I at tuned gains (:mod:`.tuned`): the (robot, condition) setups, the tuner's budget per law, its
     #: training seeds, the held-out seeds the tables are scored on, the speeds, the optimiser's seed.
@@ -142,7 +142,7 @@ class StudySettings:
         ("panda", "hydraulic"),
         ("iiwa", "hydraulic"),
     )
-    tune_trials: int = 24
+    tune_trials: int = 20
     tune_train_seeds: tuple = (1, 2, 3)
     tune_heldout_seeds: tuple = (101, 102, 103)
     tune_periods: tuple = PAPER_PERIODS
@@ -381,7 +381,8 @@ def _run_stages(stages, settings, robot, runs: dict, study: dict, say) -> None:
 
 
 def run_study(settings: StudySettings = COMMITTED, *, progress=None, work=None, executor=None) -> tuple:
-    """Runs every experiment of the report on the bundled arm. Returns ``(study, runs)``: the results as plain
+    """Runs every experiment of the report (on the default arm; the tuned setups also on the Panda and the iiwa).
+    Returns ``(study, runs)``: the results as plain
     data (JSON-ready), and the :class:`~taskspace.SimResult` objects of the plotted runs keyed by
     ``("figure", condition, period)`` and ``("contact", scenario)``. ``progress(stage)`` is called before each
     stage. ``work``: a directory for the tuning journals and the held-out runs, from which an interrupted study

@@ -45,6 +45,7 @@ def _tune_law(law: str, robot, cond: dict, settings, journal: Optional[Path], ex
         executor=executor,
         journal=journal,
         warm_start=warm_start,
+        heldout_runs=False,  # the report runs the held-out seeds itself, with every metric (_heldout_table)
     )
     return {
         "gains": r.gains,
@@ -52,6 +53,7 @@ def _tune_law(law: str, robot, cond: dict, settings, journal: Optional[Path], ex
         "train_score": None if r.best is None else r.best.score,
         "effort": None if r.best is None else r.best.effort,
         "binding": r.binding,
+        "higher_kp": None if r.best is None else _higher_kp(r),
         "on_edge": r.on_edge,
         # What the least violating trial broke, when no trial met the constraints.
         "broken": None if r.least_violating is None else _broken(r),
@@ -62,6 +64,19 @@ def _tune_law(law: str, robot, cond: dict, settings, journal: Optional[Path], ex
         "heldout_seeds": r.setup["heldout_seeds"],
         "summary": r.summary(),
     }
+
+
+def _higher_kp(r) -> dict:
+    """The trials that scored better than the optimum with a higher K_p: how many, and how many of them broke
+    each constraint (what stops the law's task gain from going higher)."""
+    runs = len(r.setup["train_seeds"]) * len(r.setup["periods"])
+    better = [t for t in r.trials if t.score < r.best.score and t.params["kp"] > r.best.params["kp"]]
+    broke: dict = {}
+    for t in better:
+        for k, v in t.violations(runs, r.setup["effort_bound"]).items():
+            if v > 0:
+                broke[k] = broke.get(k, 0) + 1
+    return {"trials": len(better), "broke": broke}
 
 
 def _broken(r) -> list:
@@ -90,22 +105,24 @@ def _heldout_table(robot, cond: dict, gains_of: dict, settings, store: Optional[
 
 
 def _path_runs(robot, cond: dict, gains_of: dict, settings) -> dict:
-    """The slowest figure-8 at each law's tuned gains on the first held-out seed: its RMS error and the path's
-    distortion (``study._distortion``)."""
-    out = {}
+    """The slowest figure-8 with each law's gains (``None``: no run) on the first held-out seed: the path's
+    distortion (``study._distortion``; ``None`` if it diverged)."""
     seed = settings.tune_heldout_seeds[0]
+    out = {}
     for law in LAWS:
         if gains_of[law] is None:
             out[law] = None
             continue
         res = simulate(law, robot=robot, condition=cond, period=max(settings.tune_periods), gains=gains_of[law], seed=seed)
-        out[law] = {"distortion": _distortion(res), "rms_error": None if res.metrics.diverged else res.metrics.rms_error}
+        out[law] = {"distortion": _distortion(res)}
     return out
 
 
 def run_setups(settings, *, work: Optional[Path], executor, say: Callable[[str], None]) -> dict:
-    """Every setup of ``settings.tuned_setups``: ``{key: {"robot", "condition", "tuning": {law: ...},
-    "tuned": table, "default": table, "paths": {law: ...}}}`` (tables as :func:`_heldout_table`)."""
+    """Every setup of ``settings.tuned_setups``: ``{key: {"robot", "robot_name", "condition", "tuning": {law: ...},
+    "tuned": table, "default": table, "paths": {law: ...}, "paths_default": {law: ...}}}`` (tables as
+    :func:`_heldout_table`, paths as :func:`_path_runs`), the default-gain tables and paths on the same held-out
+    seeds and condition as the tuned ones."""
     out = {}
     for robot_name, condition_name in settings.tuned_setups:
         key = setup_key(robot_name, condition_name)
@@ -130,6 +147,7 @@ def run_setups(settings, *, work: Optional[Path], executor, say: Callable[[str],
             "tuned": _heldout_table(robot, cond, tuned_gains, settings, store("tuned"), executor),
             "default": _heldout_table(robot, cond, defaults, settings, store("default"), executor),
             "paths": _path_runs(robot, cond, tuned_gains, settings),
+            "paths_default": _path_runs(robot, cond, defaults, settings),
         }
     return out
 

@@ -86,11 +86,17 @@ def _gains_table(setup: dict) -> str:
     return head + rows
 
 
+def _start(setup: dict) -> str:
+    return "" if setup["warm_start"] is None else f"Started from `{setup['warm_start']}`.\n\n"
+
+
 def _procedure(study: dict) -> str:
     s = study["settings"]
     return (
         f"Every law is tuned by the same procedure (`taskspace.tune`): {s['tune_trials']} trials of Optuna's TPE "
-        f"(seed {s['tune_seed']}) over only the gains it uses, the first trial its default gains; the score is the "
+        f"(seed {s['tune_seed']}) over only the gains it uses, the first trial its default gains, the second its gains "
+        "in the bundled gains file named under each setup (the same procedure with 60 trials, `models/gains/`), so "
+        "that this budget refines a converged point; the score is the "
         f"median over the training seeds {_list(s['tune_train_seeds'])} of the mean over the speeds "
         f"{_list(s['tune_periods'])} s of the RMS error, under the same constraints for every law: no training run "
         f"diverges, none diverges with every feedback gain x{GAIN_MARGIN:g} (gain margin), and no joint's commanded "
@@ -114,7 +120,7 @@ def tuned_section(study: dict, tuned_claims: list) -> str:
         if name not in tuned:
             continue
         setup = tuned[name]
-        out.append(f"### `{name}`\n\n")
+        out.append(f"### `{name}`\n\n" + _start(setup))
         out.append(_table(setup, study["settings"]["tune_periods"], paper=True))
         out.append("\n" + _rankings(setup, study["settings"]["tune_periods"]) + "\n\n")
         out.append(_gains_table(setup) + "\n")
@@ -135,7 +141,7 @@ def arms_section(study: dict) -> str:
     reference = law_scores(tuned["hydraulic"]["tuned"]) if "hydraulic" in tuned else None
     for key in others:
         setup = tuned[key]
-        out.append(f"### {setup['robot_name']}, `{setup['condition']['name']}`\n\n")
+        out.append(f"### {setup['robot_name']}, `{setup['condition']['name']}`\n\n" + _start(setup))
         out.append(_table(setup, study["settings"]["tune_periods"], paper=False))
         out.append("\n" + _rankings(setup, study["settings"]["tune_periods"]))
         if reference is not None and setup["condition"]["name"] == "hydraulic":

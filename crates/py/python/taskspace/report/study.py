@@ -143,6 +143,17 @@ class StudySettings:
         ("iiwa", "hydraulic"),
     )
     tune_trials: int = 20
+    #: Per setup key, the bundled gains file every law's tuning also starts from (trial 1): the tuner's 60-trial
+    #: optimum of the same procedure on that robot (under ``sarcos``, the nearest bundled condition,
+    #: ``identified-consistent``), so that the report's smaller budget refines a converged point instead of
+    #: searching afresh (the velocity laws' feasible region is narrow; 20 trials from the defaults miss it).
+    tune_warm_start: tuple = (
+        ("hydraulic", "bundled:sarcos-hydraulic"),
+        ("identified-consistent", "bundled:sarcos-identified-consistent"),
+        ("sarcos", "bundled:sarcos-identified-consistent"),
+        ("panda/hydraulic", "bundled:panda-hydraulic"),
+        ("iiwa/hydraulic", "bundled:iiwa-hydraulic"),
+    )
     tune_train_seeds: tuple = (1, 2, 3)
     tune_heldout_seeds: tuple = (101, 102, 103)
     tune_periods: tuple = PAPER_PERIODS

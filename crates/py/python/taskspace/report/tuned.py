@@ -1,7 +1,8 @@
 """Each law at its own tuned gains: the report's fair Table I (issue 15), on any robot and condition.
 
 For every setup (robot, condition) of :attr:`StudySettings.tuned_setups`, every law is tuned by
-:func:`taskspace.tune.tune` with the same budget, training seeds and constraints, and the tuned and the default
+:func:`taskspace.tune.tune` with the same budget, training seeds and constraints, starting (after its default
+gains) from its gains in the bundled gains file of :attr:`StudySettings.tune_warm_start`, and the tuned and the default
 gains are then run on the held-out seeds, which the tuner never saw: those runs are the tables (the same
 records as the default-gain Table I, so the same summaries and rankings apply). The tuning journals and the
 held-out runs are kept in the report's work directory while the report runs, so an interrupted report resumes
@@ -18,6 +19,7 @@ import concurrent.futures as cf
 from pathlib import Path
 from typing import Callable, Optional
 
+from ..gains_file import read_gains_file
 from ..sim import LAWS, Robot, condition, default_gains, experiment_config, simulate
 from ..sweeps import sweep
 from ..tune import tune
@@ -130,9 +132,12 @@ def run_setups(settings, *, work: Optional[Path], executor, say: Callable[[str],
         cond = condition(condition_name)
         folder = None if work is None else work / "tune" / key.replace("/", "-")
         say(f"tuning the eight laws under {key} ({settings.tune_trials} trials each)")
+        start = dict(settings.tune_warm_start).get(key)
+        laws = {} if start is None else read_gains_file(start, robot)["laws"]
+        started = {law: [] if laws.get(law, {}).get("gains") is None else [laws[law]["gains"]] for law in LAWS}
         with cf.ThreadPoolExecutor(max_workers=len(LAWS)) as jobs:
             futures = {
-                law: jobs.submit(_tune_law, law, robot, cond, settings, None if folder is None else folder / f"{law}.jsonl", executor)
+                law: jobs.submit(_tune_law, law, robot, cond, settings, None if folder is None else folder / f"{law}.jsonl", executor, started[law])
                 for law in LAWS
             }
             tuning = {law: f.result() for law, f in futures.items()}
@@ -142,6 +147,7 @@ def run_setups(settings, *, work: Optional[Path], executor, say: Callable[[str],
         out[key] = {
             "robot": robot.description(),
             "robot_name": robot_name,
+            "warm_start": start,
             "condition": cond,
             "tuning": tuning,
             "tuned": _heldout_table(robot, cond, tuned_gains, settings, store("tuned"), executor),

@@ -280,6 +280,17 @@ def shape_distortion(distortion: Optional[dict]) -> Optional[float]:
     return abs(distortion["shear"]) + abs(distortion["rotation"])
 
 
+#: The shape distortion (:func:`shape_distortion`) below which a path counts as undistorted: a shear of 1 % or a
+#: rotation of 0.6 degrees.
+VISIBLE_DISTORTION = 0.01
+
+
+def _torque_skews(groups: dict) -> bool:
+    """Whether the torque-based group's figure-8 is visibly distorted, and more than the other groups'."""
+    torque = groups["torque"]
+    return torque is not None and torque > VISIBLE_DISTORTION and all(groups[o] is None or torque > groups[o] for o in ("velocity", "acceleration"))
+
+
 def _skewed_figure8(study: dict) -> Optional[Claim]:
     """The shape distortion of the figure-8 (:func:`shape_distortion`) of each group at the slow speed under the
     figure conditions."""
@@ -293,7 +304,7 @@ def _skewed_figure8(study: dict) -> Optional[Claim]:
         parts.append(f"`{name}`: " + ", ".join(f"{g} {'—' if v is None else f'{v:.3f}'}" for g, v in groups.items()))
     if not parts:
         return None
-    wins = [all(g["torque"] is not None and (g[o] is None or g["torque"] > g[o]) for o in ("velocity", "acceleration")) for g in groups_by_condition.values()]
+    wins = [_torque_skews(g) for g in groups_by_condition.values()]
     verdict = "reproduced" if all(wins) else ("partly reproduced" if any(wins) else "not reproduced")
     return Claim(
         key="skew",
@@ -303,7 +314,8 @@ def _skewed_figure8(study: dict) -> Optional[Claim]:
             "Shape distortion of the slow figure-8 (seed 1), mean per group: " + "; ".join(parts) + ". The affine map that best "
             "takes the desired path onto the actual one in the trajectory's plane is split into the offset of the centroids and "
             "A = R(θ) P (a rotation times a symmetric stretch); the shape distortion is the shear |P_12| plus the rotation |θ| "
-            "(rad), without the offset and the stretches P_11, P_22 along the plane's axes (each law's parts are below)."
+            "(rad), without the offset and the stretches P_11, P_22 along the plane's axes (each law's parts are below). "
+            f"The torque laws count as skewing where their group's distortion is above {VISIBLE_DISTORTION:g} and the other groups'."
         ),
         verdict=verdict,
         groups=groups_by_condition,
@@ -507,7 +519,7 @@ def _skew_of(study: dict, kind: str) -> Optional[Claim]:
         skew = {law: None if paths[law] is None else shape_distortion(paths[law]["distortion"]) for law in LAWS}
         groups = {g: (None if any(skew[l] is None for l in laws) else float(np.mean([skew[l] for l in laws]))) for g, laws in GROUPS.items()}
         if None not in groups.values():
-            wins.append(all(groups["torque"] > groups[o] for o in ("velocity", "acceleration")))
+            wins.append(_torque_skews(groups))
         parts.append(f"`{name}`: " + ", ".join(f"{g} {'—' if v is None else f'{v:.3f}'}" for g, v in groups.items()))
     if not wins:
         verdict = "not measured"
@@ -522,7 +534,8 @@ def _skew_of(study: dict, kind: str) -> Optional[Claim]:
         measured=(
             f"Shape distortion (shear |P_12| plus rotation |θ|, as above) of the slowest figure-8 at {kind} gains, first "
             "held-out seed, mean per group (—: a law of the group has no gains, diverged or mirrored the path; such a "
-            "setup does not count): " + "; ".join(parts) + "."
+            "setup does not count): " + "; ".join(parts) + f". The torque laws count as skewing where their group's "
+            f"distortion is above {VISIBLE_DISTORTION:g} and the other groups'."
         ),
         verdict=verdict,
     )

@@ -10,7 +10,7 @@ from ..sim import LAWS
 from ..tune import EFFORT_BOUND, GAIN_MARGIN
 from .claims import NUMBER, TUNED, cell, law_scores, paper_scores, ranking, rho_text, spearman
 from .maps import VISION_NOISE, tick_label
-from .study import PAPER_TABLE_I
+from .study import FULL, PAPER_TABLE_I
 
 __all__ = ["arms_section", "maps_section", "tuned_answer", "tuned_section"]
 
@@ -282,7 +282,11 @@ def maps_section(study: dict, figures: dict) -> str:
         "A law without gains that meet the constraints in a cell, or whose tuned gains diverge on a held-out seed "
         "there, has no score and cannot win it. The task-feedback axis replaces the "
         "task position computed from the joint encoders by a camera at that rate, delivering each frame one frame "
-        f"later with {1e3 * VISION_NOISE:g} mm noise per axis.\n\n",
+        f"later with {1e3 * VISION_NOISE:g} mm noise per axis. With {s['map_trials']} trials per law and cell, a cell's "
+        "tuning can stop short of that cell's optimum, so a cell that differs from its neighbours by more than its "
+        "imperfections explain (a faster camera scoring worse than a slower one, say) is more likely the budget than the "
+        "law; the winners of whole rows and columns are the robust reading. `--scale full` tunes each cell with "
+        f"{FULL.map_trials} trials on {len(FULL.map_train_seeds)} training seeds.\n\n",
     ]
     for name, regime in study["maps"].items():
         out.append(f"### {regime['title']}\n\nOver `{regime['base']}`.\n\n![Regime map {name}](figures/{figures['map_' + name]})\n\n")

@@ -214,10 +214,10 @@ MECHANISMS = {
     "space",
     "friction": "the friction that no law models is a torque error at every joint: laws 1-2 reject it with their stiff "
     "joint servo, laws 3-8 only through their task gains",
-    "valve_lag": "the valve delays every commanded torque, which takes phase margin from the stiffest loops first (the "
-    "gain-margin constraint caps their gains)",
-    "control_rate": "a slower controller holds each command longer, a delay of about half a period in every loop, and "
-    "the gain margin caps the gains that stay stable",
+    "valve_lag": "the valve delays every commanded torque, which takes phase margin from the stiffest loops first, so "
+    "the stiff task loops of laws 3-8 must give up gain (which constraint stops them is in the binding list above)",
+    "control_rate": "a slower controller holds each command longer, a delay of about half a period in every loop, which "
+    "takes phase margin from every loop",
     "vision_rate": "a camera delivers the task position late and slowly (and its velocity from differences of frames), "
     "which delays the task feedback of every law; laws 1-2 keep their fast joint servo, laws 3-8 have no other loop",
 }

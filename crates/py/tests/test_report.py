@@ -458,10 +458,28 @@ def test_a_report_resumes_only_from_working_files_of_the_same_study(tmp_path):
     assert (work / "stamp.json").exists() and said == []
     _check_stamp(work, QUICK, said.append)
     assert said and "resuming" in said[0]
-    with pytest.raises(ts.TaskspaceError, match=r"other settings; delete that folder"):
+    with pytest.raises(ts.TaskspaceError, match=r"other settings \(tune_trials differ\); delete that folder"):
         _check_stamp(work, dataclasses.replace(QUICK, tune_trials=3), said.append)
+    (work / "stamp.json").write_text("{}")
+    with pytest.raises(ts.TaskspaceError, match=r"no readable stamp"):
+        _check_stamp(work, QUICK, said.append)
+    _check_stamp(work.parent / "fresh", QUICK, said.append)
+    stamp = json.loads((work.parent / "fresh" / "stamp.json").read_text())
+    (work / "stamp.json").write_text(json.dumps(stamp))
     stamp = json.loads((work / "stamp.json").read_text())
     (work / "stamp.json").write_text(json.dumps({**stamp, "code_sha256": "0" * 64}))
     with pytest.raises(ts.TaskspaceError, match=r"another version of taskspace"):
         build_report(tmp_path / "out", quick=True)
     assert not (tmp_path / "out" / "README.md").exists()
+
+
+def test_an_interrupted_report_says_how_to_resume(tmp_path, capsys, monkeypatch):
+    import taskspace.report
+
+    def interrupted(*_args, **_kw):
+        raise KeyboardInterrupt()
+
+    monkeypatch.setattr(taskspace.report, "build_report", interrupted)
+    assert main(["report", "--out", str(tmp_path / "r"), "--quick"]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted; the same command resumes" in err and str(tmp_path / "r" / ".report-work") in err

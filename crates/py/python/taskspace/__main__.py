@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from pathlib import Path
 from typing import Optional, Sequence
 
 from . import _native
@@ -319,7 +318,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command == "report":
-            _report(args)
+            try:
+                _report(args)
+            except KeyboardInterrupt:
+                print(
+                    f"python -m taskspace report: interrupted; the same command resumes from the finished tuning trials "
+                    f"and runs in {Path(args.out) / '.report-work'}",
+                    file=sys.stderr,
+                )
+                return 130
             return 0
         if args.command == "tune":
             _tune(args)

@@ -112,12 +112,21 @@ def _check_stamp(work: Path, settings: StudySettings, progress) -> None:
     stamp = json.loads(json.dumps(_stamp(settings)))
     path = work / "stamp.json"
     if work.exists():
-        found = json.loads(path.read_text()) if path.exists() else None
+        try:
+            found = json.loads(path.read_text())
+        except (OSError, ValueError):
+            found = None
         if found != stamp:
-            what = "other settings" if found and found["settings"] != stamp["settings"] else "another version of taskspace"
+            if not isinstance(found, dict) or set(found) != set(stamp):
+                what = f"no readable stamp ({path} is missing or not a report's), so its runs cannot be trusted"
+            elif found["settings"] != stamp["settings"]:
+                changed = sorted(k for k in stamp["settings"] if found["settings"].get(k) != stamp["settings"][k])
+                what = f"the unfinished runs of a report with other settings ({', '.join(changed)} differ)"
+            else:
+                what = "the unfinished runs of a report made by another version of taskspace"
             raise _native.TaskspaceError(
-                f"report: {work} holds the unfinished runs of a report with {what}; delete that folder to start over, "
-                "or finish that report with the same command and version"
+                f"report: {work} holds {what}; delete that folder to start over, or finish that report with the "
+                "command and version that began it"
             )
         if progress:
             progress(f"resuming from the finished tuning trials and runs in {work}")

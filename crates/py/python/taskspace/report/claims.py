@@ -291,6 +291,15 @@ def _torque_skews(groups: dict) -> bool:
     return torque is not None and torque > VISIBLE_DISTORTION and all(groups[o] is None or torque > groups[o] for o in ("velocity", "acceleration"))
 
 
+def _group_means(values: dict) -> dict:
+    """Per group of laws (:data:`GROUPS`), the mean of its laws' values; ``None`` if one of them has none."""
+    return {g: (None if any(values[l] is None for l in laws) else float(np.mean([values[l] for l in laws]))) for g, laws in GROUPS.items()}
+
+
+def _groups_text(name: str, groups: dict) -> str:
+    return f"`{name}`: " + ", ".join(f"{g} {'—' if v is None else f'{v:.3f}'}" for g, v in groups.items())
+
+
 def _skewed_figure8(study: dict) -> Optional[Claim]:
     """The shape distortion of the figure-8 (:func:`shape_distortion`) of each group at the slow speed under the
     figure conditions."""
@@ -299,9 +308,9 @@ def _skewed_figure8(study: dict) -> Optional[Claim]:
         if name == "ideal" or "8.0" not in runs:
             continue
         skew = {law: shape_distortion(runs["8.0"][law]["distortion"]) for law in LAWS}
-        groups = {g: (None if any(skew[l] is None for l in laws) else float(np.mean([skew[l] for l in laws]))) for g, laws in GROUPS.items()}
+        groups = _group_means(skew)
         groups_by_condition[name] = groups
-        parts.append(f"`{name}`: " + ", ".join(f"{g} {'—' if v is None else f'{v:.3f}'}" for g, v in groups.items()))
+        parts.append(_groups_text(name, groups))
     if not parts:
         return None
     wins = [_torque_skews(g) for g in groups_by_condition.values()]
@@ -425,13 +434,18 @@ def _ordering(tables: dict, names: Sequence[str], periods: Sequence[float] = PAP
     )
 
 
+def _tuned_names(setups: dict) -> list:
+    """The setups of the default arm (:data:`TUNED`) that ``setups`` has, in that order."""
+    return [n for n in TUNED if n in setups]
+
+
 def _velocity_gain(study: dict) -> Optional[Claim]:
     """Whether the velocity laws' task gain is what a constraint stops at their tuned optimum (on the default
     arm): the trials that scored better with a higher K_p broke a constraint (the effort budget: chatter from
     amplified noise; the gain margin or divergence: stability), where laws 3-8 are stopped by the end of the K_p
     range or by no constraint."""
     tuned = study.get("tuned", {})
-    names = [n for n in TUNED if n in tuned]
+    names = _tuned_names(tuned)
     if not names:
         return None
     parts, velocity, others = [], [], []
@@ -475,7 +489,7 @@ def _null_space_of(study: dict, kind: str) -> Optional[Claim]:
     """Null-space drift on the held-out seeds of the tuned setups (``kind``: ``tuned`` or ``default`` gains) of
     the laws that premultiply by M against their pairs."""
     tuned = study.get("tuned", {})
-    names = [n for n in TUNED if n in tuned]
+    names = _tuned_names(tuned)
     if not names:
         return None
     parts, ratios = [], {}
@@ -510,17 +524,17 @@ def _skew_of(study: dict, kind: str) -> Optional[Claim]:
     """The shape distortion (:func:`shape_distortion`) of the slowest figure-8 on the first held-out seed of the
     tuned setups (``kind``: ``tuned`` or ``default`` gains), per group."""
     tuned = study.get("tuned", {})
-    names = [n for n in TUNED if n in tuned]
+    names = _tuned_names(tuned)
     if not names:
         return None
     parts, wins = [], []
     for name in names:
         paths = tuned[name]["paths" if kind == "tuned" else "paths_default"]
         skew = {law: None if paths[law] is None else shape_distortion(paths[law]["distortion"]) for law in LAWS}
-        groups = {g: (None if any(skew[l] is None for l in laws) else float(np.mean([skew[l] for l in laws]))) for g, laws in GROUPS.items()}
+        groups = _group_means(skew)
         if None not in groups.values():
             wins.append(_torque_skews(groups))
-        parts.append(f"`{name}`: " + ", ".join(f"{g} {'—' if v is None else f'{v:.3f}'}" for g, v in groups.items()))
+        parts.append(_groups_text(name, groups))
     if not wins:
         verdict = "not measured"
     elif len(wins) == len(names) and all(wins):
@@ -552,7 +566,7 @@ def check_tuned_claims(study: dict, kind: str = "tuned") -> list:
     conditions (``kind="default"``: what tuning alone changes); keys as in :func:`check_claims`, plus
     ``velocity_gain`` at tuned gains."""
     tables = tuned_tables(study, kind)
-    names = [n for n in TUNED if n in tables]
+    names = _tuned_names(tables)
     if not names:
         return []
     claims = [

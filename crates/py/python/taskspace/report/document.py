@@ -9,7 +9,6 @@ from typing import Optional
 
 from ..sim import LAWS, PAPER_PERIODS
 from .claims import NUMBER, cell, law_scores, paper_order, ranking, shape_distortion, sweep_cell
-from .document_tuned import arms_section, maps_section, tuned_answer, tuned_section
 from .study import PAPER_TABLE_I, TABLE_CONDITIONS
 
 __all__ = ["render"]
@@ -562,6 +561,9 @@ def render(study: dict, claims: list, figures: dict, *, scale: str, out: str, tu
     names as the command that made it. ``tuned_claims``: the conclusions checked on the tuned setups' held-out
     runs, ``{"default": [...], "tuned": [...]}`` (:func:`.claims.check_tuned_claims`)."""
     tuned_claims = tuned_claims or {"default": [], "tuned": []}
+    # Imported here: document_tuned writes its tables with this module's formatting helpers.
+    from .document_tuned import arms_section, maps_section, tuned_answer, tuned_section
+
     quick = scale == "quick"
     s = study["settings"]
     setup = study["setup"]

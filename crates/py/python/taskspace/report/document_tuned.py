@@ -9,17 +9,13 @@ from typing import Optional
 from ..sim import LAWS
 from ..tune import EFFORT_BOUND, GAIN_MARGIN
 from .claims import NUMBER, TUNED, cell, law_scores, paper_scores, ranking, rho_text, spearman
+from .document import _SPEEDS, _list, _mm
 from .maps import VISION_NOISE, tick_label
 from .study import FULL, PAPER_TABLE_I
 
 __all__ = ["arms_section", "maps_section", "tuned_answer", "tuned_section"]
 
-_SPEEDS = {8.0: "slow (8 s)", 4.0: "medium (4 s)", 2.0: "fast (2 s)"}
 _HEADER = "| gains, speed | " + " | ".join(f"{NUMBER[l]}) {l}" for l in LAWS) + " |\n|---|" + "---|" * len(LAWS) + "\n"
-
-
-def _mm(x: Optional[float], digits: int = 2) -> str:
-    return "—" if x is None else f"{1e3 * x:.{digits}f}"
 
 
 def _cell_text(records: Optional[list], digits: int = 2) -> str:
@@ -106,10 +102,6 @@ def _procedure(study: dict) -> str:
         "error in mm. Under an identified condition the model is identified once, with the condition's own "
         "identification seed, for tuning and held-out runs alike (as on a real arm); the seeds draw the noise.\n\n"
     )
-
-
-def _list(values) -> str:
-    return ", ".join(f"{v:g}" for v in values)
 
 
 def tuned_section(study: dict, tuned_claims: list) -> str:

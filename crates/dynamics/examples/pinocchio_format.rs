@@ -13,7 +13,8 @@
 //! the min and the median over the passes are printed with one decimal. Every call adds one entry of its
 //! result to a checksum (as the kit does) and passes the result through `black_box`.
 //!
-//! stdout, in the kit's order, then one line more:
+//! stdout, in the kit's order (its `khatib_step` is the example `khatib_step` of taskspace-controllers), then
+//! one line more:
 //! ```text
 //! taskspace rnea          rnea(q, v, a)
 //! taskspace crba          crba(q)                (full symmetric M; Pinocchio fills the upper triangle)
@@ -24,6 +25,8 @@
 //! taskspace fk            forward_kinematics(q)  (placements only)
 //! taskspace nle           nle(q, v)
 //! taskspace gravity       gravity(q)
+//! taskspace all_terms     all_terms(q, v, FRAME)  (M, nle, the frame's placement, J and J̇ q̇; the kit's
+//!                         computeAllTerms computes every joint's J, the CoM and the energies instead of J̇ q̇)
 //! taskspace forward_dynamics forward_dynamics(q, v, tau)   (RNEA + CRBA + sparse LᵀL; not in the kit)
 //! ```
 //! stderr gets the model summary, the checksum and a self-check (`M aba + nle = tau`, and aba = forward_dynamics,
@@ -37,7 +40,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use taskspace_dynamics::{
-    aba, crba, forward_dynamics, forward_kinematics, frame_jacobian, gravity, joint_jacobians, minverse, nle, rnea,
+    aba, all_terms, crba, forward_dynamics, forward_kinematics, frame_jacobian, gravity, joint_jacobians, minverse, nle, rnea,
     Data, Model, ReferenceFrame,
 };
 
@@ -160,6 +163,10 @@ fn main() -> ExitCode {
     });
     // The kit's checksum covers these nine algorithms; on the same inputs it must agree to round-off.
     let kit_checksum = checksum;
+    bench("all_terms", n, passes, |i| {
+        let r = all_terms(m, d, black_box(s.q(i)), black_box(s.v(i)), fid).unwrap();
+        checksum += black_box(r.mass_matrix)[(0, 0)] + black_box(r.nonlinear_effects)[0];
+    });
     bench("forward_dynamics", n, passes, |i| {
         let r = forward_dynamics(m, d, black_box(s.q(i)), black_box(s.v(i)), black_box(s.tau(i))).unwrap();
         checksum += black_box(r)[0];

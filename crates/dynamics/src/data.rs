@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 
-use crate::model::{FrameId, Model};
+use crate::model::{FrameId, KinematicsId, Model};
 use crate::spatial::{Force, Inertia, Motion, Transform};
 
 /// Preallocated buffers for one [`Model`]. Create it once with [`Data::new`] and pass it to every algorithm; no
@@ -11,12 +11,24 @@ use crate::spatial::{Force, Inertia, Motion, Transform};
 ///
 /// Per-joint quantities are indexed like the joints (q/v order). Body motions and forces are expressed in the
 /// body's own (joint) frame unless the name says `world`.
+///
+/// **One kinematics pass per configuration.** `Data` remembers the model and the configuration `q` its joint
+/// placements were computed for. An algorithm called again for the same model (the same parsed tree or a clone of
+/// it) at the same `q`, bit for bit, reuses them instead of recomputing the joint transforms, and the world
+/// placements likewise. So a control step that runs forward kinematics, then RNEA, CRBA and `nle` at the measured
+/// `q` computes the placements once, with results identical to the separate calls; any other `q` or model
+/// recomputes them.
 #[derive(Clone, Debug)]
 pub struct Data {
     /// `liMi`: placement of each joint's moving frame in its parent's frame, `placement · X_J(q_i)`.
     pub(crate) parent_from_joint: Vec<Transform>,
     /// `oMi`: placement of each joint's moving frame in the world (root link) frame.
     pub(crate) world_from_joint: Vec<Transform>,
+    /// The tree and the configuration `parent_from_joint` holds the placements of (`None`: not computed yet).
+    pub(crate) placements_of: Option<KinematicsId>,
+    pub(crate) placements_q: Vec<f64>,
+    /// Whether `world_from_joint` was composed from the current `parent_from_joint`.
+    pub(crate) world_current: bool,
     /// Body spatial velocities, local frames.
     pub(crate) velocity: Vec<Motion>,
     /// Body spatial accelerations, local frames.
@@ -71,6 +83,9 @@ impl Data {
         Data {
             parent_from_joint: vec![Transform::IDENTITY; n],
             world_from_joint: vec![Transform::IDENTITY; n],
+            placements_of: None,
+            placements_q: vec![0.0; n],
+            world_current: false,
             velocity: vec![Motion::ZERO; n],
             acceleration: vec![Motion::ZERO; n],
             force: vec![Force::ZERO; n],

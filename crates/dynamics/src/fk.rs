@@ -5,12 +5,20 @@ use crate::error::{check_vector, Result};
 use crate::model::{FrameId, Model};
 use crate::spatial::{Motion, Transform};
 
-/// Fills `liMi = placement_i · X_J(q_i)` for every joint (placements relative to the parent only).
+/// Fills `liMi = placement_i · X_J(q_i)` for every joint (placements relative to the parent only), unless
+/// `data` already holds them for this model and this `q` bit for bit (see [`Data`]).
 #[inline]
 pub(crate) fn joint_transforms(model: &Model, data: &mut Data, q: &[f64]) {
+    let same_q = data.placements_q.iter().zip(q).all(|(a, b)| a.to_bits() == b.to_bits());
+    if same_q && data.placements_of == Some(model.kinematics_id) {
+        return;
+    }
     for (i, joint) in model.joints.iter().enumerate() {
         data.parent_from_joint[i] = joint_placement_in_parent(&joint.placement, &joint.kind, q[i]);
     }
+    data.placements_q.copy_from_slice(q);
+    data.placements_of = Some(model.kinematics_id);
+    data.world_current = false;
 }
 
 /// `placement · X_J(q)` without forming the identity parts of `X_J`.
@@ -26,15 +34,20 @@ fn joint_placement_in_parent(placement: &Transform, kind: &crate::model::JointKi
     }
 }
 
-/// Fills `oMi = oMλ(i) · liMi` from the parent placements already in `data`.
+/// Fills `oMi = oMλ(i) · liMi` from the parent placements already in `data`, unless it was done since they were
+/// last computed.
 #[inline]
 pub(crate) fn world_transforms(model: &Model, data: &mut Data) {
+    if data.world_current {
+        return;
+    }
     for (i, joint) in model.joints.iter().enumerate() {
         data.world_from_joint[i] = match joint.parent {
             Some(p) => data.world_from_joint[p].compose(&data.parent_from_joint[i]),
             None => data.parent_from_joint[i],
         };
     }
+    data.world_current = true;
 }
 
 /// Forward kinematics: the placement of every joint frame in the world, for the configuration `q`.

@@ -17,6 +17,10 @@
 //! | forward dynamics | [`aba`], [`forward_dynamics`] | `q̈ = M⁻¹(τ - C v - g)` |
 //! | inverse inertia | [`minverse`] | `M(q)⁻¹` |
 //! | energy | [`kinetic_energy`], [`potential_energy`] | `T`, `U` |
+//! | all terms of a control step | [`all_terms`] | `M`, `nle`, a frame's placement, `J`, `J̇ q̇` from one kinematics pass |
+//!
+//! A [`Data`] remembers the configuration its joint placements belong to, so algorithms called one after the
+//! other at the same `q` (forward kinematics, RNEA, CRBA, ... in a control step) compute the placements once.
 //!
 //! # Conventions
 //!
@@ -61,6 +65,7 @@ mod model;
 mod regressor;
 mod rnea;
 pub mod spatial;
+mod terms;
 mod urdf;
 
 pub use aba::aba;
@@ -85,3 +90,4 @@ pub use regressor::{
 };
 pub use rnea::{nle, rnea};
 pub use spatial::{Force, Inertia, Motion, Transform};
+pub use terms::{all_terms, AllTerms};

@@ -125,14 +125,38 @@ impl FrameId {
 /// continuous joint's angle is stored as a plain angle, not as Pinocchio's `(cos, sin)` pair).
 ///
 /// The model is immutable and `Send + Sync`; all per-call buffers live in a [`crate::Data`].
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Model {
+    /// Identifies this tree's kinematics (joint kinds, placements, parents) for the placements a [`crate::Data`]
+    /// remembers; a clone keeps it, a model parsed again gets a new one. Not part of the model's value.
+    pub(crate) kinematics_id: KinematicsId,
     pub(crate) name: String,
     pub(crate) joints: Vec<Joint>,
     pub(crate) frames: Vec<Frame>,
     pub(crate) gravity: Vector3<f64>,
     /// Mass attached to the fixed base (not part of the dynamics, reported by `total_mass`).
     pub(crate) base_mass: f64,
+}
+
+impl PartialEq for Model {
+    /// Equal robots, whatever their [`KinematicsId`]s.
+    fn eq(&self, other: &Self) -> bool {
+        (&self.name, &self.joints, &self.frames, &self.gravity, &self.base_mass)
+            == (&other.name, &other.joints, &other.frames, &other.gravity, &other.base_mass)
+    }
+}
+
+/// A process-unique number given to every kinematic tree when it is built (see [`crate::Data`]): the joint
+/// placements a `Data` holds are reused only for the tree and the configuration they were computed for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct KinematicsId(u64);
+
+impl KinematicsId {
+    /// A number no other tree of this process has.
+    pub(crate) fn fresh() -> Self {
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        KinematicsId(NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed))
+    }
 }
 
 /// The standard gravity vector of the golden data, `(0, 0, -9.81)` m/s² in the root link's frame.

@@ -11,7 +11,7 @@ use std::path::Path;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 use crate::error::{Error, Result};
-use crate::model::{Frame, Joint, JointKind, JointLimits, Model, STANDARD_GRAVITY};
+use crate::model::{Frame, Joint, JointKind, JointLimits, KinematicsId, Model, STANDARD_GRAVITY};
 use crate::spatial::{Inertia, Transform};
 
 impl Model {
@@ -298,5 +298,5 @@ fn build(robot: &urdf_rs::Robot) -> Result<Model> {
         }
         stack.extend(pending.into_iter().rev());
     }
-    Ok(Model { name: robot.name.clone(), joints, frames, gravity: STANDARD_GRAVITY, base_mass })
+    Ok(Model { kinematics_id: KinematicsId::fresh(), name: robot.name.clone(), joints, frames, gravity: STANDARD_GRAVITY, base_mass })
 }

@@ -92,6 +92,7 @@ fn allocating_calls(model: &Model, states: usize, seed: u64) -> Vec<(String, usi
         measure!("potential_energy", dynamics::potential_energy(model, d, q));
         for &f in &frames {
             measure!("frame_placement", dynamics::frame_placement(model, d, q, f));
+            measure!("all_terms", dynamics::all_terms(model, d, q, v, f));
             measure!("frame_jacobian lwa", dynamics::frame_jacobian(model, d, q, f, ReferenceFrame::LocalWorldAligned));
             measure!("frame_jacobian local", dynamics::frame_jacobian(model, d, q, f, ReferenceFrame::Local));
             measure!("point_jacobian", dynamics::point_jacobian(model, d, q, f, &offset));

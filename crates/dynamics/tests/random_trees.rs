@@ -397,6 +397,7 @@ proptest! {
             let tag = format!("state {s}, q = {q:?}, v = {v:?}");
             check_kinematics(&tree, &model, &mut data, &q, &tag);
             check_dynamics(&tree, &model, &mut data, &q, &v, &a, &tag);
+            check_all_terms(&model, &q, &v, &tag);
         }
     }
 }

@@ -169,3 +169,28 @@ pub fn inertia_attrs(i: &Matrix3<f64>) -> String {
 pub fn triple(v: [f64; 3]) -> String {
     format!("{} {} {}", v[0], v[1], v[2])
 }
+
+/// [`taskspace_dynamics::all_terms`] at `(q, v)` for every frame of `model` equals the separate algorithms (each
+/// on a `Data` of its own, so that no placement is shared) to `1e-12` relative.
+pub fn check_all_terms(model: &Model, q: &[f64], v: &[f64], tag: &str) {
+    use taskspace_dynamics as dynamics;
+    let mut data = Data::new(model);
+    for f in model.frames() {
+        let id = model.frame_id(&f.name).unwrap();
+        let fresh = || Data::new(model);
+        let m = dynamics::crba(model, &mut fresh(), q).unwrap().clone();
+        let nle = dynamics::nle(model, &mut fresh(), q, v).unwrap().clone();
+        let j = dynamics::frame_jacobian(model, &mut fresh(), q, id, dynamics::ReferenceFrame::LocalWorldAligned).unwrap().clone();
+        let bias = dynamics::frame_classical_acceleration(model, &mut fresh(), q, v, id).unwrap();
+        let placement = dynamics::frame_placement(model, &mut fresh(), q, id).unwrap();
+        let terms = dynamics::all_terms(model, &mut data, q, v, id).unwrap();
+        let what = |w: &str| format!("{tag}, frame {}: all_terms {w}", f.name);
+        assert_close_matrix(&what("M"), terms.mass_matrix, &m, 1e-12);
+        assert_close(&what("nle"), terms.nonlinear_effects.as_slice(), nle.as_slice(), 1e-12);
+        assert_close_matrix(&what("J"), terms.jacobian, &j, 1e-12);
+        assert_close(&what("J̇q̇ linear"), terms.bias_acceleration.lin.as_slice(), bias.lin.as_slice(), 1e-12);
+        assert_close(&what("J̇q̇ angular"), terms.bias_acceleration.ang.as_slice(), bias.ang.as_slice(), 1e-12);
+        assert_close(&what("R"), terms.placement.rot.as_slice(), placement.rot.as_slice(), 1e-12);
+        assert_close(&what("p"), terms.placement.trans.as_slice(), placement.trans.as_slice(), 1e-12);
+    }
+}

@@ -192,7 +192,7 @@ impl TaskFrame {
         let (mut bias_lin, mut bias_ang) = (zero, zero);
         for &j in &self.support {
             let x = data.joint_placement(j);
-            let axis = x.rot * joints[j].kind.axis();
+            let axis = joints[j].kind.rotated_axis(&x.rot);
             // ṗ_j = ṗ_λ + ω_λ × (p_j - p_λ)
             origin_dot += omega.cross(&(x.trans - origin));
             origin = x.trans;

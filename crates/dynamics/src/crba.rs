@@ -20,19 +20,21 @@ pub(crate) fn crba_pass(model: &Model, data: &mut Data) {
     for (i, joint) in model.joints.iter().enumerate() {
         data.composite[i] = joint.inertia;
     }
-    for i in (0..model.nv()).rev() {
+    let n = model.nv();
+    let mass = data.mass_matrix.as_mut_slice(); // column-major: (r, c) at c n + r
+    for i in (0..n).rev() {
         let joint = &model.joints[i];
         // F = I^c_i S_i ;  M_ii = S_iᵀ F
-        let mut f = data.composite[i].mul_motion(&joint.kind.motion(1.0));
-        data.mass_matrix[(i, i)] = joint.kind.project(&f);
+        let mut f = joint.kind.inertia_times_subspace(&data.composite[i]);
+        mass[i * n + i] = joint.kind.project(&f);
         // Walk up the support: F = λX*_j F ;  M_λi = M_iλ = S_λᵀ F
         let mut j = i;
         while let Some(p) = model.joints[j].parent {
             f = data.parent_from_joint[j].act_force(&f);
             j = p;
             let m = model.joints[j].kind.project(&f);
-            data.mass_matrix[(j, i)] = m;
-            data.mass_matrix[(i, j)] = m;
+            mass[i * n + j] = m;
+            mass[j * n + i] = m;
         }
         // I^c_λ += λX*_i I^c_i iX_λ
         if let Some(p) = joint.parent {

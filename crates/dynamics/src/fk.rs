@@ -1,8 +1,10 @@
 //! Forward kinematics: joint and frame placements.
 
+use nalgebra::Matrix3;
+
 use crate::data::Data;
 use crate::error::{check_vector, Result};
-use crate::model::{FrameId, Model};
+use crate::model::{FrameId, JointKind, Model};
 use crate::spatial::{Motion, Transform};
 
 /// Fills `liMi = placement_i · X_J(q_i)` for every joint (placements relative to the parent only), unless
@@ -21,14 +23,34 @@ pub(crate) fn joint_transforms(model: &Model, data: &mut Data, q: &[f64]) {
     data.world_current = false;
 }
 
-/// `placement · X_J(q)` without forming the identity parts of `X_J`.
+/// `placement · X_J(q)` without forming the identity parts of `X_J`. A revolute joint about a coordinate axis
+/// (most URDFs) rotates two columns of the placement's rotation and scales the third: 12 products instead of
+/// Rodrigues' formula and a full 3 x 3 product, with the same entries as [`JointKind::transform`] to round-off.
 #[inline]
-fn joint_placement_in_parent(placement: &Transform, kind: &crate::model::JointKind, q: f64) -> Transform {
+fn joint_placement_in_parent(placement: &Transform, kind: &JointKind, q: f64) -> Transform {
     match kind {
-        crate::model::JointKind::Revolute { .. } => {
-            Transform { rot: placement.rot * kind.transform(q).rot, trans: placement.trans }
+        JointKind::Revolute { axis: a } => {
+            let p = &placement.rot;
+            let (s, c) = q.sin_cos();
+            let (c0, c1, c2) = (p.column(0).into_owned(), p.column(1).into_owned(), p.column(2).into_owned());
+            // Rodrigues with two zero components of the axis a: the rotation's entries on the axis' own row and
+            // column are c + (1 - c) a_k² (≈ 1) and 0.
+            let on_axis = |ak: f64| c + (1.0 - c) * ak * ak;
+            let rot = if a.y == 0.0 && a.z == 0.0 {
+                let sx = s * a.x;
+                Matrix3::from_columns(&[c0 * on_axis(a.x), c1 * c + c2 * sx, c2 * c - c1 * sx])
+            } else if a.x == 0.0 && a.z == 0.0 {
+                let sy = s * a.y;
+                Matrix3::from_columns(&[c0 * c - c2 * sy, c1 * on_axis(a.y), c2 * c + c0 * sy])
+            } else if a.x == 0.0 && a.y == 0.0 {
+                let sz = s * a.z;
+                Matrix3::from_columns(&[c0 * c + c1 * sz, c1 * c - c0 * sz, c2 * on_axis(a.z)])
+            } else {
+                p * kind.transform(q).rot
+            };
+            Transform { rot, trans: placement.trans }
         }
-        crate::model::JointKind::Prismatic { axis } => {
+        JointKind::Prismatic { axis } => {
             Transform { rot: placement.rot, trans: placement.trans + placement.rot * (axis * q) }
         }
     }
@@ -91,5 +113,27 @@ pub(crate) fn motion_pass(model: &Model, data: &mut Data, v: &[f64], a: Option<&
         }
         data.velocity[i] = vi;
         data.acceleration[i] = ai;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Rotation3, Vector3};
+
+    use super::*;
+
+    /// The coordinate-axis shortcuts give `placement · X_J(q)` of Rodrigues' formula, for each axis and sign.
+    #[test]
+    fn coordinate_axis_rotations_equal_rodrigues() {
+        let placement = Transform { rot: *Rotation3::from_euler_angles(0.3, -0.7, 1.1).matrix(), trans: Vector3::new(0.1, 0.2, 0.3) };
+        for axis in [Vector3::x(), Vector3::y(), Vector3::z(), -Vector3::x(), -Vector3::y(), -Vector3::z()] {
+            let kind = JointKind::Revolute { axis };
+            for q in [-2.9, -0.4, 0.0, 0.8, 3.1] {
+                let got = joint_placement_in_parent(&placement, &kind, q);
+                let want = placement.compose(&kind.transform(q));
+                assert!((got.rot - want.rot).amax() < 1e-15, "axis {axis:?}, q {q}: {} vs {}", got.rot, want.rot);
+                assert_eq!(got.trans, want.trans);
+            }
+        }
     }
 }

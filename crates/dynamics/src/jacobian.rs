@@ -22,7 +22,7 @@ pub enum ReferenceFrame {
 /// The world column `S_j` of joint `j` (its motion for a unit rate, world axes, referred to the world origin).
 #[inline]
 pub(crate) fn world_column(kind: &JointKind, world_from_joint: &Transform) -> Motion {
-    let axis = world_from_joint.rot * kind.axis();
+    let axis = kind.rotated_axis(&world_from_joint.rot);
     match kind {
         // A rotation about the axis through p: the body point at the origin moves with p × ω.
         JointKind::Revolute { .. } => Motion::new(world_from_joint.trans.cross(&axis), axis),

@@ -114,7 +114,7 @@ fn jacobian_time_variation(
         let x = &data.world_from_joint[jj];
         let omega = x.rot * data.velocity[jj].ang;
         let pj_dot = x.rot * data.velocity[jj].lin;
-        let axis = x.rot * model.joints[jj].kind.axis();
+        let axis = model.joints[jj].kind.rotated_axis(&x.rot);
         let axis_dot = omega.cross(&axis);
         let col = match model.joints[jj].kind {
             JointKind::Revolute { .. } => Motion::new(

@@ -226,14 +226,19 @@ impl Transform {
     pub fn act_inertia(&self, i: &Inertia) -> Inertia {
         let rh = self.rot * i.first_moment;
         let t = &self.trans;
-        let rot_part = self.rot * i.rotational * self.rot.transpose();
-        // With a = R h: [a]×[t]× + [t]×[a]× = a tᵀ + t aᵀ - 2 (a·t) I, and -m [t]×² = m (|t|² I - t tᵀ).
-        let cross_terms = rh * t.transpose() + t * rh.transpose();
+        // With a = R h: [a]×[t]× + [t]×[a]× = a tᵀ + t aᵀ - 2 (a·t) I, and -m [t]×² = m (|t|² I - t tᵀ). The result
+        // is symmetric: only the upper triangle is computed, then mirrored.
+        let r_inertia = self.rot * i.rotational;
         let diag = 2.0 * rh.dot(t) + i.mass * t.norm_squared();
-        let mut rotational = rot_part - cross_terms - t * t.transpose() * i.mass;
-        rotational[(0, 0)] += diag;
-        rotational[(1, 1)] += diag;
-        rotational[(2, 2)] += diag;
+        let mut rotational = Matrix3::zeros();
+        for c in 0..3 {
+            for r in 0..=c {
+                let rot_part = r_inertia.row(r).dot(&self.rot.row(c));
+                let value = rot_part - (rh[r] * t[c] + t[r] * rh[c]) - i.mass * t[r] * t[c];
+                rotational[(r, c)] = if r == c { value + diag } else { value };
+                rotational[(c, r)] = rotational[(r, c)];
+            }
+        }
         Inertia { mass: i.mass, first_moment: rh + t * i.mass, rotational }
     }
 }

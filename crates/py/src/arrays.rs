@@ -7,7 +7,8 @@
 //!
 //! Single samples are copied while the GIL is held (a few dozen numbers); batches that are C-contiguous are read
 //! in place through a read-only borrow. The kernel then runs with the GIL released ([`Python::detach`]) and
-//! inside [`crate::errors::guard`], so a panic becomes a `RuntimeError` instead of unwinding into Python.
+//! inside [`crate::errors::guard`], so a panic becomes a `RuntimeError` instead of unwinding into Python. Batches
+//! of 4096 samples or more run on all cores, with the serial loop's results and errors.
 
 use std::os::raw::c_int;
 
@@ -198,8 +199,14 @@ fn context(func: &str, batch: Option<usize>, k: usize) -> String {
     }
 }
 
+/// Batches of at least twice this many samples run on all cores (rayon's pool), in chunks of this many, each chunk
+/// with a `Data` of its own: the allocation is one `Data` per chunk, and the results are those of the serial
+/// loop bit for bit (every sample is computed by the same code from the same inputs).
+const PARALLEL_CHUNK: usize = 2048;
+
 /// Runs `kernel` on `count` samples with the GIL released: sample k of argument i is
-/// `inputs[i][k * lens[i]..(k + 1) * lens[i]]` and writes `out[k * per_sample..(k + 1) * per_sample]`.
+/// `inputs[i][k * lens[i]..(k + 1) * lens[i]]` and writes `out[k * per_sample..(k + 1) * per_sample]`. A failing
+/// sample is reported as the first failing sample in order, whether the batch ran serially or in parallel.
 #[allow(clippy::too_many_arguments)]
 fn run_kernel<K>(
     py: Python<'_>,
@@ -216,19 +223,34 @@ where
     K: Fn(&Model, &mut Data, &[&[f64]], &mut [f64]) -> Result<(), Error> + Sync,
 {
     let count = batch.unwrap_or(1);
+    // Samples first..first + samples into `out` (their rows only), with `data`.
+    let run = |data: &mut Data, first: usize, samples: usize, out: &mut [f64]| -> Result<(), (usize, Error)> {
+        let mut views: [&[f64]; MAX_ARGS] = [&[]; MAX_ARGS];
+        for j in 0..samples {
+            let k = first + j;
+            for (i, s) in inputs.iter().enumerate() {
+                views[i] = &s[k * lens[i]..(k + 1) * lens[i]];
+            }
+            let out_k = &mut out[j * per_sample..(j + 1) * per_sample];
+            kernel(&model.model, data, &views[..inputs.len()], out_k).map_err(|e| (k, e))?;
+        }
+        Ok(())
+    };
+    let parallel = count >= 2 * PARALLEL_CHUNK && per_sample > 0 && rayon::current_num_threads() > 1;
     let result = py.detach(|| {
         guard(func, || {
-            model.with_data(|data| {
-                let mut views: [&[f64]; MAX_ARGS] = [&[]; MAX_ARGS];
-                for k in 0..count {
-                    for (i, s) in inputs.iter().enumerate() {
-                        views[i] = &s[k * lens[i]..(k + 1) * lens[i]];
-                    }
-                    let out_k = &mut out[k * per_sample..(k + 1) * per_sample];
-                    kernel(&model.model, data, &views[..inputs.len()], out_k).map_err(|e| (k, e))?;
-                }
-                Ok(())
-            })
+            if parallel {
+                use rayon::prelude::*;
+                let chunks: Vec<Result<(), (usize, Error)>> = out
+                    .par_chunks_mut(PARALLEL_CHUNK * per_sample)
+                    .enumerate()
+                    .map(|(c, out_c)| run(&mut Data::new(&model.model), c * PARALLEL_CHUNK, out_c.len() / per_sample, out_c))
+                    .collect();
+                // In chunk order: the first error is that of the first failing sample, as in the serial loop.
+                chunks.into_iter().collect::<Result<(), _>>()
+            } else {
+                model.with_data(|data| run(data, 0, count, out))
+            }
         })
     });
     match result {

@@ -45,6 +45,28 @@ def test_batch_equals_single_calls(panda, rng, name):
     np.testing.assert_array_equal(batch, singles)
 
 
+@pytest.mark.parametrize("name", ["rnea", "crba", "frame_jacobian", "kinetic_energy", "frame_classical_acceleration"])
+def test_a_batch_large_enough_to_run_on_all_cores_equals_the_single_calls(panda, rng, name):
+    """From 4096 samples a batch runs in chunks of 2048 on rayon's threads: 3 chunks and a short fourth here."""
+    f = CASES[name]
+    n = 3 * 2048 + 5
+    q, v, a = random_states(panda, rng, n)
+    batch = f(panda, q, v, a)
+    picks = [0, 2047, 2048, 4095, 4096, 6143, 6144, n - 1]
+    singles = np.array([f(panda, q[k], v[k], a[k]) for k in picks])
+    np.testing.assert_array_equal(batch[picks], singles)
+    serial = np.concatenate([f(panda, q[k : k + 2000], v[k : k + 2000], a[k : k + 2000]) for k in range(0, n, 2000)])
+    np.testing.assert_array_equal(batch, serial)
+
+
+def test_an_error_in_a_parallel_batch_names_the_first_failing_sample(panda, rng):
+    q, v, a = random_states(panda, rng, 8192)
+    q[7000, 1] = np.nan  # in the last chunk, which may well finish first
+    q[3000, 6] = -np.inf
+    with pytest.raises(ts.TaskspaceError, match=r"rnea, sample 3000: q\[6\] is not finite \(-inf\)"):
+        ts.rnea(panda, q, v, a)
+
+
 def test_results_are_fresh_arrays(panda, rng):
     """Each call returns a new array: results never alias the model's workspace or each other."""
     q = rng.uniform(-1, 1, 7)

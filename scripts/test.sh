@@ -3,6 +3,7 @@
 #
 # 1. The Rust tests of every crate: plain `cargo test`, which runs the workspace's default members (every crate
 #    but the Python bindings, crates/py, which only maturin builds; their tests are the pytest suite of step 3).
+#    A compiler warning in any crate, the bindings included, fails the suite before the tests run.
 # 2. The C API from C and C++ (scripts/test-cpp.sh): the CMake package crates/capi installed into
 #    target/cmake/prefix, its C-level test, and examples/cpp built with find_package and run (needs cmake, a C and
 #    a C++ compiler).
@@ -16,6 +17,17 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
+# A compiler warning fails the suite: the crates build without any (cargo replays the warnings of crates built
+# earlier, so a warm build reports them too). The Python bindings are checked here as well, since maturin's
+# build below is quiet.
+WARNINGS=$(mktemp)
+trap 'rm -f "$WARNINGS"' EXIT
+cargo test --locked --no-run 2>&1 | tee "$WARNINGS"
+cargo check --locked -p taskspace-py --all-targets 2>&1 | tee -a "$WARNINGS"
+if grep -q '^warning' "$WARNINGS"; then
+  echo "scripts/test.sh: the build has compiler warnings (above); fix them, warnings fail the suite" >&2
+  exit 1
+fi
 cargo test --locked
 
 # The C API from C and C++: CMake package, C-level test, C++ wrapper test, the C++ figure-8 loop (seconds; the

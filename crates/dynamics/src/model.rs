@@ -125,7 +125,7 @@ impl FrameId {
 /// continuous joint's angle is stored as a plain angle, not as Pinocchio's `(cos, sin)` pair).
 ///
 /// The model is immutable and `Send + Sync`; all per-call buffers live in a [`crate::Data`].
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct Model {
     /// Identifies this tree's kinematics (joint kinds, placements, parents) for the placements a [`crate::Data`]
     /// remembers; a clone keeps it, a model parsed again gets a new one. Not part of the model's value.
@@ -136,6 +136,20 @@ pub struct Model {
     pub(crate) gravity: Vector3<f64>,
     /// Mass attached to the fixed base (not part of the dynamics, reported by `total_mass`).
     pub(crate) base_mass: f64,
+}
+
+impl std::fmt::Debug for Model {
+    /// Every field of the robot, floats exact, and not the [`KinematicsId`]: two parses of one URDF print the same
+    /// text (the identification cache keys on it).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Model")
+            .field("name", &self.name)
+            .field("joints", &self.joints)
+            .field("frames", &self.frames)
+            .field("gravity", &self.gravity)
+            .field("base_mass", &self.base_mass)
+            .finish()
+    }
 }
 
 impl PartialEq for Model {

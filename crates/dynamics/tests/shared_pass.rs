@@ -47,6 +47,7 @@ fn remembered_placements_are_not_reused_for_another_model_or_another_configurati
     // The same robot parsed twice is two trees; equal as models, and each computes its own placements.
     let again = Model::from_urdf_file(model_path("iiwa.urdf")).unwrap();
     assert_eq!(again, iiwa);
+    assert_eq!(format!("{again:?}"), format!("{iiwa:?}"), "the Debug text (a cache key elsewhere) must not show the tree's id");
     assert_eq!(*dynamics::crba(&again, &mut data, &q).unwrap(), want);
     // A configuration a few ulps away: its placements differ from the remembered ones, and must be recomputed.
     let hand = iiwa.frame_id("lbr_iiwa_link_7").unwrap();

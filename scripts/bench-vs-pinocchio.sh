@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # usage: scripts/bench-vs-pinocchio.sh [URDF [FRAME [N]]]     (default models/panda_arm7.urdf panda_hand_tcp 100000)
 #
-# Times taskspace-dynamics (the `pinocchio_format` example) and native Pinocchio 4.1.0 (the shared kit,
+# Times taskspace-dynamics (the `pinocchio_format` example) and one step of law 6 (the `khatib_step` example of
+# taskspace-controllers, against the kit's `khatib_step`) and native Pinocchio 4.1.0 (the shared kit,
 # ../shared/anchors/pinocchio-bench/run.sh) back to back on the same URDF, frame, samples and method, and prints a
 # table of the per-call mins and medians and the ratio taskspace / pinocchio of the mins (< 1: we are faster).
 # Ours runs before and after the kit, so that the drift of the shared machine shows; the ratio uses the run
@@ -34,20 +35,23 @@ echo "== uptime (numbers are worthless if other jobs hold the cores)"
 uptime
 
 echo "== building the runner (release)" >&2
-cargo build --release --quiet -p taskspace-dynamics --example pinocchio_format
+cargo build --release --quiet -p taskspace-dynamics --example pinocchio_format -p taskspace-controllers --example khatib_step
 BIN=${CARGO_TARGET_DIR:-$ROOT/target}/release/examples/pinocchio_format
-[ -x "$BIN" ] || die "the runner was not built at $BIN"
+LAW=${CARGO_TARGET_DIR:-$ROOT/target}/release/examples/khatib_step
+[ -x "$BIN" ] && [ -x "$LAW" ] || die "the runners were not built at $BIN and $LAW"
+# Ours: the algorithms, then one step of law 6 (the kit's khatib_step, same task, gains and states).
+ours() { "$BIN" "$URDF" "$FRAME" "$N" && "$LAW" "$URDF" "$FRAME" "$N"; }
 
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 
 echo "== taskspace (before the kit)" >&2
-"$BIN" "$URDF" "$FRAME" "$N" >"$TMP/ours1"
+ours >"$TMP/ours1"
 echo "== pinocchio kit" >&2
 bash "$KIT" "$URDF" "$FRAME" "$N" >"$TMP/pin"
 if [ "$AFTER" != 0 ]; then
   echo "== taskspace (after the kit)" >&2
-  "$BIN" "$URDF" "$FRAME" "$N" >"$TMP/ours2"
+  ours >"$TMP/ours2"
 else
   : >"$TMP/ours2"
 fi

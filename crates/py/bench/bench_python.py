@@ -1,5 +1,5 @@
 """Per-call time of taskspace's Python bindings next to Pinocchio's (pin 4.1.0), in the same process, and the
-batch rnea throughput next to native Rust.
+batch rnea throughput next to native Rust and next to itself on one core (RAYON_NUM_THREADS=1).
 
     python crates/py/bench/bench_python.py [--native-rnea NS] [--calls N] [--passes P]
 
@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import argparse
 import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -41,11 +43,16 @@ def main():
     ap.add_argument("--passes", type=int, default=7)
     ap.add_argument("--batch", type=int, default=100_000)
     ap.add_argument("--native-rnea", type=float, default=None, help="native Rust rnea, ns per call (same machine, same run)")
+    ap.add_argument("--batch-only", type=int, default=None, help="print only the batch rnea's ns per sample over this many")
     args = ap.parse_args()
 
-    import pinocchio as pin
-
     import taskspace as ts
+
+    if args.batch_only:
+        print(batch_rnea_ns(ts, ts.Model.from_urdf(args.urdf), args.batch_only, args.passes))
+        return
+
+    import pinocchio as pin
 
     model = ts.Model.from_urdf(args.urdf)
     pmodel = pin.buildModelFromUrdf(args.urdf)
@@ -93,17 +100,31 @@ def main():
         print(f"{name:<16} {p:>10.0f} {t:>10.0f} {t / p:>6.2f}x")
 
     n = args.batch
+    best = batch_rnea_ns(ts, model, n, args.passes)
+    print(f"== batch rnea over {n} samples (one call, (N, n) arrays, {os.cpu_count()} cpus): {best:.1f} ns per sample")
+    if args.native_rnea:
+        print(f"   native Rust rnea {args.native_rnea:.1f} ns per call: batch throughput = {args.native_rnea / best:.2f} x native")
+    # The same batch on one core: rayon's pool is sized once per process, so a child process with one thread.
+    single = subprocess.run(
+        [sys.executable, __file__, "--urdf", args.urdf, "--batch-only", str(n), "--passes", str(args.passes)],
+        env={**os.environ, "RAYON_NUM_THREADS": "1"}, capture_output=True, text=True, check=True,
+    )
+    one = float(single.stdout.split()[0])
+    print(f"   on one core: {one:.1f} ns per sample; all cores give {one / best:.2f}x the single-core throughput")
+
+
+def batch_rnea_ns(ts, model, n, passes):
+    """Min over passes of the ns per sample of one batch rnea call over n random states (seed 7)."""
+    rng = np.random.default_rng(7)
     Q = rng.uniform(model.lower_limits, model.upper_limits, (n, model.nv))
     V = rng.uniform(-2, 2, (n, model.nv))
     A = rng.uniform(-5, 5, (n, model.nv))
     best = float("inf")
-    for _ in range(args.passes):
+    for _ in range(passes):
         t0 = time.perf_counter_ns()
         ts.rnea(model, Q, V, A)
         best = min(best, (time.perf_counter_ns() - t0) / n)
-    print(f"== batch rnea over {n} samples (one call, (N, n) arrays): {best:.1f} ns per sample")
-    if args.native_rnea:
-        print(f"   native Rust rnea {args.native_rnea:.1f} ns per call: batch throughput = {args.native_rnea / best:.2f} x native")
+    return best
 
 
 if __name__ == "__main__":

@@ -176,6 +176,8 @@ mod tests {
         // On disk: the parameters come back bit for bit; a record under the same name with another key, or
         // a broken file, is not used.
         let key = Key { config: serde_json::to_string(&config).unwrap(), robot: format!("{truth:?}") };
+        // The robot parsed again (as every run of a sweep does) has the same key: one identification serves all.
+        assert_eq!(format!("{:?}", Robot::default_arm().model), key.robot);
         let dir = std::env::temp_dir().join(format!("taskspace-identification-cache-test-{}", std::process::id()));
         let estimates = Estimates { least_squares: fresh.least_squares.parameters.clone(), consistent: vec![0.1 + 0.2, -0.0, 1e-300] };
         assert_eq!(read_disk(&dir, &key), None);

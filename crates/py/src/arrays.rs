@@ -5,10 +5,11 @@
 //! samples or all are batches of the same N. A wrong type, dtype or shape raises a `ValueError` that names the
 //! function, the argument, what was expected and what was given.
 //!
-//! Single samples are copied while the GIL is held (a few dozen numbers); batches that are C-contiguous are read
-//! in place through a read-only borrow. The kernel then runs with the GIL released ([`Python::detach`]) and
-//! inside [`crate::errors::guard`], so a panic becomes a `RuntimeError` instead of unwinding into Python. Batches
-//! of 4096 samples or more run on all cores, with the serial loop's results and errors.
+//! Single samples are copied (a few dozen numbers) and computed with the GIL held: their work is well under a
+//! microsecond, about what releasing and retaking the GIL costs. Batches that are C-contiguous are read in place
+//! through a read-only borrow and computed with the GIL released ([`Python::detach`]); from 4096 samples on, on
+//! all cores, with the serial loop's results and errors. Every kernel runs inside [`crate::errors::guard`], so a
+//! panic becomes a `RuntimeError` instead of unwinding into Python.
 
 use std::os::raw::c_int;
 
@@ -204,7 +205,7 @@ fn context(func: &str, batch: Option<usize>, k: usize) -> String {
 /// loop bit for bit (every sample is computed by the same code from the same inputs).
 const PARALLEL_CHUNK: usize = 2048;
 
-/// Runs `kernel` on `count` samples with the GIL released: sample k of argument i is
+/// Runs `kernel` on `count` samples (a batch with the GIL released): sample k of argument i is
 /// `inputs[i][k * lens[i]..(k + 1) * lens[i]]` and writes `out[k * per_sample..(k + 1) * per_sample]`. A failing
 /// sample is reported as the first failing sample in order, whether the batch ran serially or in parallel.
 #[allow(clippy::too_many_arguments)]
@@ -237,7 +238,7 @@ where
         Ok(())
     };
     let parallel = count >= 2 * PARALLEL_CHUNK && per_sample > 0 && rayon::current_num_threads() > 1;
-    let result = py.detach(|| {
+    let mut work = || {
         guard(func, || {
             if parallel {
                 use rayon::prelude::*;
@@ -252,7 +253,10 @@ where
                 model.with_data(|data| run(data, 0, count, out))
             }
         })
-    });
+    };
+    // A batch runs with the GIL released; one sample (well under a microsecond of work) keeps it, since releasing
+    // and taking it back would cost about as much as the work.
+    let result = if batch.is_some() { py.detach(work) } else { work() };
     match result {
         Err(panic) => Err(panic.into()),
         Ok(Err((k, e))) => Err(dynamics_error(&context(func, batch, k), &e)),

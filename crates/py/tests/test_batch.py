@@ -77,7 +77,7 @@ def test_results_are_fresh_arrays(panda, rng):
 
 
 def test_threads_share_a_model(panda, rng):
-    """Several threads on one model (the GIL is released, so their Rust work overlaps) get the right numbers."""
+    """Several threads on one model (a batch releases the GIL, so their Rust work overlaps) get the right numbers."""
     q, v, a = random_states(panda, rng, 2000)
     want = ts.rnea(panda, q, v, a)
     results, errors = {}, []

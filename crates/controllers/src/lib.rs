@@ -62,9 +62,14 @@
 //! Per step each law calls the dynamics library as few times as the law allows: one forward kinematics, from
 //! whose joint placements one pass along the task frame's support chain gives `x`, `J`, `J̇ q̇` (and `J̇` for law
 //! 3); `τ = M q̈ + C + g` is then one RNEA call (laws 1-5, 8), and only the laws that invert `M` (6-8) form it
-//! with CRBA. On the default arm one step costs (same-run ratio to one RNEA call, `cargo run --release -p
-//! taskspace-controllers --example law_ratios`): laws 1, 2, 4, 5 about 2.3-2.5x, law 3 3.1x, laws 6-8 3.8-3.9x,
-//! of which forward kinematics, CRBA and RNEA alone are 2.55x.
+//! with CRBA. RNEA, CRBA and `nle` at the measured `q` reuse the joint placements of the step's forward kinematics
+//! (a [`taskspace_dynamics::Data`] remembers the configuration they belong to), so each step computes them once;
+//! law 1 alone evaluates its dynamics at another configuration, `q_r`. On the default arm one step costs
+//! (same-run ratio to one RNEA call, `cargo run --release -p taskspace-controllers --example law_ratios`, 2026-12-24,
+//! load 1.3): laws 2 and 4 2.35x, laws 1 and 5 2.65x, law 3 3.45x, laws 6-8 4.0-4.1x (khatib 1181 ns, one RNEA
+//! 296 ns). Law 6 executes about 21,300 instructions per step (callgrind, Panda): the CRBA pass 5,200, the
+//! factorisations of `M` and `J M⁻¹ Jᵀ` with their regularisation checks 5,200, `nle` 3,500, forward kinematics
+//! 2,400, the task kinematics 2,000; one RNEA is about 5,100.
 //!
 //! # Notation
 //!

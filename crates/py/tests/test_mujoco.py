@@ -1,0 +1,78 @@
+"""examples/python/mujoco_figure8.py: every law drives MuJoCo's compilation of the bundled arms as it drives
+taskspace's native plant, and the example's convention checks catch a model that is not the robot."""
+
+import importlib.util
+import re
+import subprocess
+import sys
+
+import mujoco  # a test requirement (crates/py/requirements-test.txt): a missing MuJoCo fails, never skips
+import numpy as np
+import pytest
+
+import taskspace as ts
+from conftest import ROOT
+
+EXAMPLE = ROOT / "examples" / "python" / "mujoco_figure8.py"
+_spec = importlib.util.spec_from_file_location("mujoco_figure8", EXAMPLE)
+example = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(example)
+
+
+@pytest.mark.parametrize("robot", ["sarcos", "panda"])
+def test_every_law_tracks_in_mujoco_as_on_the_native_plant(robot):
+    """Same control rate, step and integrator as `ideal`, exact model: the errors agree to 0.1 % (the two RK4
+    integrations of the same arm differ at 1e-4 relative; a wrong joint order, axis or inertia changes them by far
+    more, or fails the convention check)."""
+    arm = ts.Robot.bundled(robot)
+    for law in ts.LAWS:
+        mj = example.run(law, arm, 2.0)
+        native = ts.simulate(law, robot=arm, condition="ideal", period=2.0).metrics
+        assert mj["law"] == law and mj["check_residual"] < 1e-12
+        assert mj["rms_error"] == pytest.approx(native.rms_error, rel=1e-3), law
+        assert mj["max_error"] == pytest.approx(native.max_error, rel=1e-3), law
+
+
+def test_the_command_line_with_geometry():
+    done = subprocess.run(
+        [sys.executable, str(EXAMPLE), "--law", "6", "--robot", "panda", "--period", "2", "--geometry"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("khatib on panda, 2 s per cycle: RMS error ") and "mm in MuJoCo" in done.stdout
+    model = example.mujoco_model(ts.Robot.bundled("panda"), 5e-4, geometry=True)
+    assert model.ngeom > 0 and example.mujoco_model(ts.Robot.bundled("panda"), 5e-4).ngeom == 0
+
+
+def compile_edited(robot, edit):
+    """MuJoCo's model of `robot` with `edit` applied to the URDF text it compiles."""
+    return mujoco.MjModel.from_xml_string(edit(example.mujoco_urdf(robot, 5e-4, False)))
+
+
+def test_a_joint_missing_or_renamed_in_mujoco_is_refused_by_name():
+    arm = ts.Robot.bundled("sarcos")
+    renamed = compile_edited(arm, lambda text: text.replace('name="R_EB"', 'name="elbow"'))
+    with pytest.raises(ValueError, match=r"joints differ: .*missing in MuJoCo: \['R_EB'\]"):
+        example.joint_order(renamed, arm)
+
+
+def test_joints_in_another_order_are_matched_by_name():
+    """A permutation of the dofs (as a URDF whose body tree MuJoCo walks in another order would give) goes
+    through the name matching: the checks pass on the permuted indices and fail on the identity."""
+    arm = ts.Robot.bundled("panda")
+    model = example.mujoco_model(arm, 5e-4)
+    order = example.joint_order(model, arm)
+    assert list(order) == list(range(arm.model.nv))  # the bundled arms agree; the check is what makes others safe
+    with pytest.raises(ValueError, match="disagree on M"):
+        example.check_conventions(model, arm, order[::-1])
+
+
+def test_an_inertia_that_differs_is_found_by_the_convention_check():
+    arm = ts.Robot.bundled("panda")
+    masses = re.findall(r'<mass value="([^"]+)"', example.mujoco_urdf(arm, 5e-4, False))
+    value = masses[3]  # a link the joints move (the first is the fixed base's, which M does not see)
+    heavier = compile_edited(arm, lambda t: t.replace(f'<mass value="{value}"', f'<mass value="{float(value) * 1.01!r}"'))
+    order = example.joint_order(heavier, arm)
+    with pytest.raises(ValueError, match=r"disagree on (M|bias)"):
+        example.check_conventions(heavier, arm, order)
+    assert np.isfinite(example.check_conventions(example.mujoco_model(arm, 5e-4), arm, order))

@@ -26,8 +26,8 @@ arrays in and out::
 
 Modules: :mod:`taskspace.dynamics` (the algorithms, also at top level), :mod:`taskspace.sim` (experiments),
 :mod:`taskspace.actuator` (the actuator bench: ``ts.characterise(3, "blocked", condition="sarcos")``),
-:mod:`taskspace.sweeps`, :mod:`taskspace.mcap_log`, :mod:`taskspace.analysis` (matplotlib plots; imported
-on first use), and :mod:`taskspace.report` (the paper's whole study, ``import taskspace.report``). The command
+:mod:`taskspace.sweeps`, :mod:`taskspace.mcap_log`, :mod:`taskspace.analysis` (matplotlib plots) and
+:mod:`taskspace.animation` (a run as a 3-D GIF; both imported on first use), and :mod:`taskspace.report` (the paper's whole study, ``import taskspace.report``). The command
 line: ``python -m taskspace table --condition hydraulic --plot table.png``, ``python -m taskspace report``.
 
 Errors: ``ValueError`` for an argument of the wrong type, dtype or shape; :class:`TaskspaceError` (a
@@ -101,9 +101,9 @@ __all__ = [
 
 
 def __getattr__(name):
-    # matplotlib is optional: the plotting module loads on first use.
-    if name == "analysis":
+    # matplotlib is optional: the plotting and animation modules load on first use.
+    if name in ("analysis", "animation"):
         import importlib
 
-        return importlib.import_module(".analysis", __name__)
+        return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'taskspace' has no attribute {name!r}")

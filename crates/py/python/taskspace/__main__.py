@@ -165,6 +165,15 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--plot", default=None, help="save the figure-8 plot")
     s.add_argument("--error-plot", default=None, help="save the task error over time")
 
+    a = sub.add_parser("animate", help="a run, or an MCAP log of one, as a 3-D animation of the arm (GIF, or MP4 with ffmpeg)")
+    a.add_argument("--law", default="khatib", help=_LAWS_HELP + " (default khatib; ignored with --mcap)")
+    _common(a, "hydraulic")
+    a.add_argument("--period", type=float, default=2.0, help="seconds per figure-8 cycle (default 2)")
+    a.add_argument("--mcap", default=None, metavar="LOG", help="animate this log (written by --mcap) instead of a new run")
+    a.add_argument("--out", required=True, help="the animation: .gif, or .mp4 when ffmpeg is on the PATH")
+    a.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
+    a.add_argument("--speed", type=float, default=1.0, help="playback speed, multiple of real time (default 1)")
+
     f = sub.add_parser("figure8", help="all eight laws at one speed, plotted like the paper's Figs. 2 and 3")
     _common(f, "hydraulic", ": the paper's figures are measurements on the real arm; under ideal every curve lies on the desired path")
     f.add_argument("--period", type=float, default=8.0, help="seconds per cycle (default 8, Fig. 2; 2 gives Fig. 3)")
@@ -345,6 +354,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
                 table_figure(result, args.plot)
                 print(f"plot written to {args.plot}", file=sys.stderr)
+        elif args.command == "animate":
+            from .animation import animate
+
+            run = args.mcap if args.mcap else simulate(args.law, period=args.period, **options)
+            print(f"animation written to {animate(run, args.out, fps=args.fps, speed=args.speed)}", file=sys.stderr)
         elif args.command == "simulate":
             r = simulate(args.law, period=args.period, mcap=args.mcap, **options)
             _print_metrics(r.metrics)

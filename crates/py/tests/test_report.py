@@ -50,7 +50,9 @@ def test_every_section_and_figure_is_there(report):
     assert len(links) >= 8
     for link in links:
         data = (out / link).read_bytes()
-        assert data[:8] == PNG and len(data) > 10_000, link
+        assert data[:8] == PNG or data[:6] == b"GIF89a", link
+        assert len(data) > 10_000, link
+    assert sum(link.endswith(".gif") for link in links) == 3, "one animation per group of laws"
     assert (out / "notes.txt").read_text() == "mine", "a file the user put there must survive"
     assert "--quick" in text and "reduced study" in text
 

@@ -9,6 +9,7 @@ from typing import Optional
 
 from ..sim import LAWS, PAPER_PERIODS
 from .claims import NUMBER, cell, law_scores, paper_order, ranking, shape_distortion, sweep_cell
+from .figures import animated_laws
 from .study import PAPER_TABLE_I, TABLE_CONDITIONS
 
 __all__ = ["render"]
@@ -647,6 +648,14 @@ def render(study: dict, claims: list, figures: dict, *, scale: str, out: str, tu
     for name in s["figure_conditions"]:
         w(f"![Fig. 2, {name}](figures/{figures['fig2_' + name]})\n\n![Fig. 3, {name}](figures/{figures['fig3_' + name]})\n\n")
         w(f"![Task error, {name}](figures/{figures['error_' + name]})\n\n")
+    animated = animated_laws(study)
+    w(
+        f"The arm itself on the fast figure-8 (2 s per cycle, condition `{animated[0][2]}`, seed 1), one animation per "
+        "group, of the group's law with the smallest error in that run (`python -m taskspace animate` makes these "
+        "for any run or MCAP log):\n\n"
+    )
+    for k, (title, law, _condition) in enumerate(animated, 1):
+        w(f"![{title}: {law}](figures/{figures[f'animation_{k}']})\n\n")
 
     w("## Discussion\n\n")
     for c in claims:

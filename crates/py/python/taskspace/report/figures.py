@@ -145,6 +145,20 @@ def _map_figure(regime: dict, path: Path) -> str:
     return _save(fig, path)
 
 
+def animated_laws(study: dict) -> list:
+    """What the report's animations show: per group of the paper's panels, the group's law with the smallest RMS
+    error at 2 s per cycle under the first figure condition (seed 1; a diverged run counts as infinite), as
+    ``[(group title, law, condition)]``."""
+    condition = study["settings"]["figure_conditions"][0]
+    fast = study["figures"][condition]["2.0"]
+
+    def rms(law):
+        value = fast[law]["rms_error"]
+        return math.inf if value is None else value
+
+    return [(title, min(group, key=rms), condition) for title, group in zip(_GROUP_TITLES, LAW_GROUPS)]
+
+
 def draw_figures(study: dict, runs: dict, directory: Path) -> dict:
     """Draws every figure into ``directory``; returns their file names by key."""
     directory.mkdir(parents=True, exist_ok=True)
@@ -167,4 +181,9 @@ def draw_figures(study: dict, runs: dict, directory: Path) -> dict:
         names[f"contact_{scenario}"] = file.name
     for name, regime in study.get("maps", {}).items():
         names[f"map_{name}"] = _map_figure(regime, directory / f"map_{name}.png")
+    from ..animation import animate
+
+    for k, (_title, law, condition) in enumerate(animated_laws(study), 1):
+        result = next(r for r in runs[("figure", condition, 2.0)] if r.law == law)
+        names[f"animation_{k}"] = animate(result, directory / f"animation_{law}_{condition}.gif", fps=10, dpi=60).name
     return names

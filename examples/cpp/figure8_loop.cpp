@@ -9,7 +9,8 @@
 // (the plant's), so the error is what the law and the 500 Hz zero-order hold leave. The figure-8 is the one of
 // the Rust experiments (crates/sim/src/trajectory.rs): 0.2 m x 0.1 m in the x-z plane through the hand's rest
 // position, its phase ramped up over the first period (not measured), then `cycles` measured cycles. With
-// --max-rms the program fails (exit 1) if the RMS error exceeds it: the test suite's check.
+// --max-rms the program fails (exit 1) if the RMS error exceeds it: the test suite's check. The gains are the
+// default arm's own, or, with --urdf, derived for that arm at --rest (taskspace_gains_for_robot), or --gains.
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -38,6 +39,7 @@ struct Options {
     double rate = 500.0, period = 4.0, max_rms = -1.0;
     int cycles = 1, substeps = 4;
     bool free_run = false;
+    bool other_arm = false;  // --urdf given: gains derived for that arm, not the default arm's
 };
 
 std::vector<double> parse_list(const std::string &text) {
@@ -56,7 +58,7 @@ Options parse(int argc, char **argv) {
             return argv[++i];
         };
         if (a == "--law") o.law = value();
-        else if (a == "--urdf") o.urdf = value();
+        else if (a == "--urdf") o.urdf = value(), o.other_arm = true;
         else if (a == "--frame") o.frame = value();
         else if (a == "--rest") o.rest = parse_list(value());
         else if (a == "--gains") o.gains_json = value();
@@ -144,9 +146,12 @@ int main(int argc, char **argv) {
         const taskspace::Task task = taskspace::Task::position(o.frame);
         taskspace::Controller controller = o.gains_json.empty()
             ? taskspace::Controller(model, o.law, task, [&] {
-                  taskspace::Gains g = taskspace::Gains::defaults();  // the 7-joint defaults, posture cost at --rest
-                  g.q_rest = o.rest;
-                  return g;
+                  // The default arm's own gains, or gains derived for the arm of --urdf at --rest
+                  return o.other_arm ? taskspace::Gains::for_robot(model, o.rest) : [&] {
+                      taskspace::Gains g = taskspace::Gains::defaults();
+                      g.q_rest = o.rest;
+                      return g;
+                  }();
               }())
             : taskspace::Controller(model, o.law, task, o.gains_json);
 

@@ -103,8 +103,10 @@ int main() {
         std::array<double, 16> placement;
         dyn.frame_placement(hand, q, placement);
         x_d = {placement[3] + 0.01, placement[7], placement[11]};
-        taskspace::Gains gains = taskspace::Gains::defaults();
-        gains.q_rest = q;
+        taskspace::Gains gains = taskspace::Gains::for_robot(model, q);  // derived for this arm, resting at q
+        check(gains.kqd.size() == n && gains.q_rest == q, file + ": gains for robot");
+        expect_error([&] { taskspace::Gains::for_robot(model, std::vector<double>(3, 0.0)); },
+                     TASKSPACE_STATUS_DIMENSION_MISMATCH, "n = 3", file + ": gains for robot, wrong length");
         for (const std::string &law : taskspace::laws()) {
             taskspace::Controller c(model, law, taskspace::Task::position(frame), gains);
             c.step({q, v, x_d, zero3, zero3, 0.002}, tau);

@@ -709,6 +709,28 @@ enum TaskspaceStatus taskspace_frame_bias_acceleration(struct TaskspaceDynamics 
 enum TaskspaceStatus taskspace_gains_default(struct TaskspaceGains *gains);
 
 /**
+ * Gains for `model` resting at `q_rest` (`n` doubles, the model's joint count): the Rust `Gains::for_robot`,
+ * derived from the arm's inertia at `q_rest` and its effort and velocity limits, `q_rest` the posture cost's rest
+ * posture; the other gains are the defaults. Use these, not [`taskspace_gains_default`] (the default arm's SL
+ * gains), for any other arm. The five per-joint vectors are written to `storage` (`storage_len` at least `5 n`
+ * doubles: `kqd`, `kqp`, `kw`, `q_rest`, `kn`, `n` each) and `*gains` points into it, so it stays valid as long
+ * as `storage` does. Nothing is written on an error (a wrong length, a non-finite `q_rest`, a `q_rest` at which
+ * the inertia is not positive definite).
+ *
+ * Thread-safety: safe from any thread, also concurrently on the same model.
+ *
+ * # Safety
+ * `model` is NULL or a live model; `q_rest` NULL or `n` readable doubles; `storage` NULL or `storage_len`
+ * writable doubles; `gains` NULL or writable.
+ */
+enum TaskspaceStatus taskspace_gains_for_robot(const struct TaskspaceModel *model,
+                                               const double *q_rest,
+                                               size_t n,
+                                               double *storage,
+                                               size_t storage_len,
+                                               struct TaskspaceGains *gains);
+
+/**
  * Loads a model from the URDF file at `path` (UTF-8). On success `*out` owns a new model; free it with
  * [`taskspace_model_free`]. A missing file, malformed XML or an invalid model (a missing link, a negative mass,
  * a joint without limits, ...) gives `TASKSPACE_STATUS_MODEL` and a message naming the file and what is wrong.

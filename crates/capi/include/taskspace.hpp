@@ -186,6 +186,13 @@ struct Gains {
         detail::check(taskspace_gains_default(&g));
         return from_c(g);
     }
+    /// Gains derived for `model` resting at `q_rest` (taskspace_gains_for_robot): use these for any other arm.
+    static Gains for_robot(const Model &model, In q_rest) {
+        std::vector<double> storage(5 * q_rest.size);
+        TaskspaceGains g;
+        detail::check(taskspace_gains_for_robot(model.get(), q_rest.data, q_rest.size, storage.data(), storage.size(), &g));
+        return from_c(g);
+    }
     static Gains from_c(const TaskspaceGains &g) {
         auto v = [&](const double *p) { return std::vector<double>(p, p + g.n); };
         return Gains{g.kp, g.kd, g.kp_orientation, g.kd_orientation, g.alpha, v(g.kqd), v(g.kqp), v(g.kw),

@@ -79,6 +79,57 @@ pub unsafe extern "C" fn taskspace_gains_default(gains: *mut TaskspaceGains) -> 
     crate::status::guard("taskspace_gains_default", || unsafe { write_out("gains", gains, view(&DEFAULTS)) })
 }
 
+/// Gains for `model` resting at `q_rest` (`n` doubles, the model's joint count): the Rust `Gains::for_robot`,
+/// derived from the arm's inertia at `q_rest` and its effort and velocity limits, `q_rest` the posture cost's rest
+/// posture; the other gains are the defaults. Use these, not [`taskspace_gains_default`] (the default arm's SL
+/// gains), for any other arm. The five per-joint vectors are written to `storage` (`storage_len` at least `5 n`
+/// doubles: `kqd`, `kqp`, `kw`, `q_rest`, `kn`, `n` each) and `*gains` points into it, so it stays valid as long
+/// as `storage` does. Nothing is written on an error (a wrong length, a non-finite `q_rest`, a `q_rest` at which
+/// the inertia is not positive definite).
+///
+/// Thread-safety: safe from any thread, also concurrently on the same model.
+///
+/// # Safety
+/// `model` is NULL or a live model; `q_rest` NULL or `n` readable doubles; `storage` NULL or `storage_len`
+/// writable doubles; `gains` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn taskspace_gains_for_robot(
+    model: *const crate::model::TaskspaceModel,
+    q_rest: *const f64,
+    n: usize,
+    storage: *mut f64,
+    storage_len: usize,
+    gains: *mut TaskspaceGains,
+) -> TaskspaceStatus {
+    crate::status::guard("taskspace_gains_for_robot", || {
+        let m = unsafe { crate::status::handle("model", model) }?;
+        let joints = m.model.nv();
+        if n != joints {
+            return Err(Failure::new(TaskspaceStatus::DimensionMismatch, format!("n = {n}, expected the model's {joints} joints")));
+        }
+        let rest = unsafe { input("q_rest", q_rest, n) }?;
+        if gains.is_null() {
+            return Err(crate::status::null("gains"));
+        }
+        if storage_len < 5 * n {
+            return Err(Failure::new(
+                TaskspaceStatus::DimensionMismatch,
+                format!("storage_len = {storage_len}, expected at least 5 n = {} doubles", 5 * n),
+            ));
+        }
+        let storage = unsafe { crate::status::output("storage", storage, 5 * n) }?;
+        let derived = Gains::for_robot(&m.model, rest)?;
+        for (k, v) in [&derived.kqd, &derived.kqp, &derived.kw, &derived.q_rest, &derived.kn].into_iter().enumerate() {
+            storage[k * n..(k + 1) * n].copy_from_slice(v);
+        }
+        let mut c = view(&derived);
+        let base = storage.as_ptr();
+        // SAFETY: the five blocks lie inside `storage` (5 n doubles, checked above).
+        (c.kqd, c.kqp, c.kw, c.q_rest, c.kn) = unsafe { (base, base.add(n), base.add(2 * n), base.add(3 * n), base.add(4 * n)) };
+        unsafe { write_out("gains", gains, c) }
+    })
+}
+
 /// A C view of `g` (its vectors borrowed).
 pub(crate) fn view(g: &Gains) -> TaskspaceGains {
     TaskspaceGains {

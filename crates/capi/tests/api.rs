@@ -178,3 +178,35 @@ fn a_failed_step_leaves_the_torque_buffer_untouched() {
         taskspace_model_free(m);
     }
 }
+
+/// `taskspace_gains_for_robot` is `Gains::for_robot`, its vectors in the caller's storage; on an error nothing is
+/// written.
+#[test]
+fn gains_for_another_robot_are_the_rust_ones_in_the_callers_storage() {
+    let (file, _frame, rest) = &models()[1];
+    let model = Model::from_urdf_file(path(file)).unwrap();
+    let want = Gains::for_robot(&model, rest).unwrap();
+    assert_ne!(want.kqd, Gains::default().kqd, "the Panda's derived gains differ from the default arm's");
+    let c_path = CString::new(path(file)).unwrap();
+    let mut m = ptr::null_mut();
+    let mut storage = vec![0.0; 35];
+    let mut gains = std::mem::MaybeUninit::<TaskspaceGains>::zeroed();
+    unsafe {
+        assert_eq!(taskspace_model_from_urdf_file(c_path.as_ptr(), &mut m), OK);
+        let g = gains.as_mut_ptr();
+        let (s, len) = (storage.as_mut_ptr(), storage.len());
+        assert_eq!(taskspace_gains_for_robot(m, rest.as_ptr(), 6, s, len, g), TaskspaceStatus::DimensionMismatch);
+        assert_eq!(taskspace_gains_for_robot(m, rest.as_ptr(), 7, s, 34, g), TaskspaceStatus::DimensionMismatch);
+        assert_eq!(taskspace_gains_for_robot(m, rest.as_ptr(), 7, s, len, ptr::null_mut()), TaskspaceStatus::NullPointer);
+        let nan = [f64::NAN; 7];
+        assert_eq!(taskspace_gains_for_robot(m, nan.as_ptr(), 7, s, len, g), TaskspaceStatus::NonFinite);
+        assert!(storage.iter().all(|&x| x == 0.0) && (*g).kqd.is_null(), "a failed call wrote something");
+        assert_eq!(taskspace_gains_for_robot(m, rest.as_ptr(), 7, s, len, g), OK);
+        let c = &*g;
+        let got = |p: *const f64| std::slice::from_raw_parts(p, 7).to_vec();
+        assert_eq!((c.n, c.kp, c.kd, c.alpha), (7, want.kp, want.kd, want.alpha));
+        assert_eq!((got(c.kqd), got(c.kqp), got(c.kw), got(c.q_rest), got(c.kn)), (want.kqd.clone(), want.kqp.clone(), want.kw.clone(), want.q_rest.clone(), want.kn.clone()));
+        assert_eq!(c.kqd, storage.as_ptr());
+        taskspace_model_free(m);
+    }
+}

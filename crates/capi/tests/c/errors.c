@@ -180,6 +180,15 @@ int main(int argc, char **argv) {
     gains.hsu_pinv_rate = TASKSPACE_PINV_RATE_ANALYTIC;
     gains.kp = NAN;
     expect("NaN kp", taskspace_controller_set_gains(ctrl, &gains), TASKSPACE_STATUS_INVALID_ARGUMENT, "kp");
+    /* gains derived for the arm in the caller's storage */
+    double storage[35], rest[7] = {0.0, -0.3, 0.0, 1.57, 0.0, 0.0, 0.0};
+    TaskspaceGains derived;
+    expect("gains for robot", taskspace_gains_for_robot(model, rest, 7, storage, 35, &derived), TASKSPACE_STATUS_OK, NULL);
+    check("derived gains in the storage", derived.n == 7 && derived.kqd == storage && derived.q_rest[3] == 1.57);
+    expect("short storage", taskspace_gains_for_robot(model, rest, 7, storage, 30, &derived),
+           TASKSPACE_STATUS_DIMENSION_MISMATCH, "storage_len = 30");
+    expect("gains for robot, NULL model", taskspace_gains_for_robot(NULL, rest, 7, storage, 35, &derived),
+           TASKSPACE_STATUS_NULL_POINTER, "model is NULL");
     TaskspaceGains current;
     expect("gains", taskspace_controller_gains(ctrl, &current), TASKSPACE_STATUS_OK, NULL);
     check("rejected gains left the old ones", current.kp == 120.0);

@@ -714,8 +714,8 @@ enum TaskspaceStatus taskspace_gains_default(struct TaskspaceGains *gains);
  * posture; the other gains are the defaults. Use these, not [`taskspace_gains_default`] (the default arm's SL
  * gains), for any other arm. The five per-joint vectors are written to `storage` (`storage_len` at least `5 n`
  * doubles: `kqd`, `kqp`, `kw`, `q_rest`, `kn`, `n` each) and `*gains` points into it, so it stays valid as long
- * as `storage` does. Nothing is written on an error (a wrong length, a non-finite `q_rest`, a `q_rest` at which
- * the inertia is not positive definite).
+ * as `storage` does; `q_rest` may point into `storage` (the `q_rest` of an earlier call). Nothing is written on
+ * an error (a wrong length, a non-finite `q_rest`, a `q_rest` at which the inertia is not positive definite).
  *
  * Thread-safety: safe from any thread, also concurrently on the same model.
  *

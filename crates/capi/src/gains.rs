@@ -84,8 +84,8 @@ pub unsafe extern "C" fn taskspace_gains_default(gains: *mut TaskspaceGains) -> 
 /// posture; the other gains are the defaults. Use these, not [`taskspace_gains_default`] (the default arm's SL
 /// gains), for any other arm. The five per-joint vectors are written to `storage` (`storage_len` at least `5 n`
 /// doubles: `kqd`, `kqp`, `kw`, `q_rest`, `kn`, `n` each) and `*gains` points into it, so it stays valid as long
-/// as `storage` does. Nothing is written on an error (a wrong length, a non-finite `q_rest`, a `q_rest` at which
-/// the inertia is not positive definite).
+/// as `storage` does; `q_rest` may point into `storage` (the `q_rest` of an earlier call). Nothing is written on
+/// an error (a wrong length, a non-finite `q_rest`, a `q_rest` at which the inertia is not positive definite).
 ///
 /// Thread-safety: safe from any thread, also concurrently on the same model.
 ///
@@ -117,8 +117,9 @@ pub unsafe extern "C" fn taskspace_gains_for_robot(
                 format!("storage_len = {storage_len}, expected at least 5 n = {} doubles", 5 * n),
             ));
         }
-        let storage = unsafe { crate::status::output("storage", storage, 5 * n) }?;
+        // Derived before `storage` is borrowed for writing: `q_rest` may point into it.
         let derived = Gains::for_robot(&m.model, rest)?;
+        let storage = unsafe { crate::status::output("storage", storage, 5 * n) }?;
         for (k, v) in [&derived.kqd, &derived.kqp, &derived.kw, &derived.q_rest, &derived.kn].into_iter().enumerate() {
             storage[k * n..(k + 1) * n].copy_from_slice(v);
         }

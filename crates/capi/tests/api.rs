@@ -207,6 +207,11 @@ fn gains_for_another_robot_are_the_rust_ones_in_the_callers_storage() {
         assert_eq!((c.n, c.kp, c.kd, c.alpha), (7, want.kp, want.kd, want.alpha));
         assert_eq!((got(c.kqd), got(c.kqp), got(c.kw), got(c.q_rest), got(c.kn)), (want.kqd.clone(), want.kqp.clone(), want.kw.clone(), want.q_rest.clone(), want.kn.clone()));
         assert_eq!(c.kqd, storage.as_ptr());
+        // Again from its own q_rest, which lies in the storage the call overwrites.
+        let own_rest = c.q_rest;
+        assert_eq!(taskspace_gains_for_robot(m, own_rest, 7, s, len, g), OK);
+        assert_eq!(got((*g).kqd), want.kqd);
+        assert_eq!(got((*g).q_rest), want.q_rest);
         taskspace_model_free(m);
     }
 }

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# usage: scripts/bench.sh            (about 10 minutes on 2 idle cores, the first run longer: it sets up the kits)
+# usage: scripts/bench.sh            (about 3 minutes on 2 idle cores; the first run sets up the kits, minutes more)
 #
 # Every speed comparison of the project in one run, then one table of issue 16's rows: the figure now, its target
 # and goal, and whether it meets them. Each comparison is a ratio measured in the same run against its anchor:
@@ -19,14 +19,15 @@ mkdir -p "$OUT"
 
 echo "== uptime (numbers are worthless if other jobs hold the cores)"
 uptime | tee "$OUT/uptime.txt"
+# A comparison that fails (a kit that cannot be set up, say) leaves its rows MISSING in the summary; the others run.
 echo "== 1/4 Pinocchio" >&2
-bash scripts/bench-vs-pinocchio.sh | tee "$OUT/pinocchio.txt"
+bash scripts/bench-vs-pinocchio.sh | tee "$OUT/pinocchio.txt" || echo "== bench-vs-pinocchio.sh failed" >&2
 echo "== 2/4 law steps against RNEA" >&2
-cargo run --release --quiet -p taskspace-controllers --example law_ratios | tee "$OUT/laws.txt"
+cargo run --release --quiet -p taskspace-controllers --example law_ratios | tee "$OUT/laws.txt" || echo "== law_ratios failed" >&2
 echo "== 3/4 MuJoCo" >&2
-BENCH_TABLE=0 bash scripts/bench-vs-mujoco.sh | tee "$OUT/mujoco.txt"
+BENCH_TABLE=0 bash scripts/bench-vs-mujoco.sh | tee "$OUT/mujoco.txt" || echo "== bench-vs-mujoco.sh failed" >&2
 echo "== 4/4 Python" >&2
-bash scripts/bench-python.sh | tee "$OUT/python.txt"
+bash scripts/bench-python.sh | tee "$OUT/python.txt" || echo "== bench-python.sh failed" >&2
 uptime | tee -a "$OUT/uptime.txt"
 
 python3 - "$OUT" <<'PY' | tee "$OUT/summary.txt"
@@ -48,6 +49,9 @@ pin = rows("pinocchio.txt", ratio)
 mj = rows("mujoco.txt", ratio)
 py = rows("python.txt", ratio)
 laws = rows("laws.txt", r"^\d+\s+(\S+)\s+\d+\s+\d+\s+([\d.]+)$")
+# the batch's throughput on all cores over one core: a speed-up (above 1 is better), shown as the inverse ratio
+speedup = rows("python.txt", r"^\s+(on) one core: .* give ([\d.]+)x the single-core throughput")
+batch = [1.0 / speedup["on"]] if "on" in speedup else [None]
 
 # (row, the ratios it covers, target, goal): the row passes when its worst ratio is at or below the target.
 ROWS = [
@@ -61,8 +65,10 @@ ROWS = [
     ("all_terms vs computeAllTerms", [pin.get("all_terms")], 0.6, 0.4),
     ("plant step RK4 / Euler vs mj_step", [mj.get("step_rk4"), mj.get("step_euler")], 0.5, 0.4),
     ("Python per call crba / frame Jacobian vs pin", [py.get("crba"), py.get("frame_jacobian")], 0.9, 0.8),
+    ("Python batch rnea, time on all cores / one core", batch, 1 / 1.8, 1 / 1.8),
 ]
-print(f"== summary (ratios; below 1 is faster than the anchor); machine load: {(out / 'uptime.txt').read_text().split('load average:')[-1].strip()}")
+loads = [line.split("load average:")[-1].strip() for line in (out / "uptime.txt").read_text().splitlines() if "load average" in line]
+print(f"== summary (ratios; below 1 is faster than the anchor); load average before: {loads[0]}, after: {loads[-1]}")
 print(f"{'what':<46} {'now':>14} {'target':>7} {'goal':>6}  verdict")
 for what, values, target, goal in ROWS:
     if any(v is None for v in values):

@@ -15,8 +15,9 @@ How the URDF becomes a MuJoCo model (:func:`mujoco_model`): meshes, collision bo
 ``<dynamics>`` (MuJoCo would turn damping and friction into ``dof_damping`` and ``frictionloss``) are removed; with
 ``--geometry`` the boxes, cylinders and spheres of the visual and collision elements stay (for a viewer; contact is
 off, so they change nothing). The compiler keeps the
-URDF inertias as written (``balanceinertia="false"``) and the links on fixed joints as bodies of their own
-(``fusestatic="false"``), joint limits are off (the figure-8 stays inside them).
+URDF inertias as written (``balanceinertia="false"``, and ``inertiafromgeom="false"``: shapes add no mass) and the
+links on fixed joints as bodies of their own (``fusestatic="false"``), joint limits are off (the figure-8 stays
+inside them).
 
 The checks it makes before running (:func:`check_conventions`), each a clear error if it fails:
 - joint order: MuJoCo's hinge joints and taskspace's joints are matched **by name**, and every state and torque
@@ -39,7 +40,7 @@ import numpy as np
 import taskspace as ts
 
 #: The MuJoCo compiler settings (see the module documentation).
-COMPILER = {"angle": "radian", "autolimits": "true", "fusestatic": "false", "balanceinertia": "false"}
+COMPILER = {"angle": "radian", "autolimits": "true", "fusestatic": "false", "balanceinertia": "false", "inertiafromgeom": "false"}
 #: The primitive shapes kept by ``--geometry`` (meshes need files the bundled URDFs do not all ship).
 PRIMITIVES = ("box", "cylinder", "sphere")
 
@@ -116,8 +117,9 @@ def check_conventions(model, robot: ts.Robot, order: np.ndarray, seed: int = 3) 
         "M (mj_fullM vs crba)": (full[np.ix_(order, order)], ts.crba(ts_model, q)),
         "bias (qfrc_bias vs nle)": (data.qfrc_bias[order], ts.nle(ts_model, q, v)),
     }
-    if body >= 0:
-        pairs["task frame position (xpos vs frame_placement)"] = (data.xpos[body], ts.frame_placement(ts_model, q, robot.task_frame)[:3, 3])
+    if body < 0:
+        raise ValueError(f"MuJoCo has no body named {robot.task_frame!r}, the task frame's link")
+    pairs["task frame position (xpos vs frame_placement)"] = (data.xpos[body], ts.frame_placement(ts_model, q, robot.task_frame)[:3, 3])
     worst = 0.0
     for what, (got, want) in pairs.items():
         err = float(np.max(np.abs(got - want)) / (1.0 + np.max(np.abs(want))))

@@ -122,6 +122,35 @@ mod tests {
 
     use super::*;
 
+    /// A `Data` reuses its placements for the same tree at the same `q` (a marker planted in them shows through)
+    /// and recomputes them for another `q` or another parse of the same URDF.
+    #[test]
+    fn placements_are_reused_for_the_same_tree_and_configuration_only() {
+        let urdf = include_str!("../../../models/iiwa.urdf");
+        let model = Model::from_urdf_str(urdf).unwrap();
+        let mut data = Data::new(&model);
+        let q = [0.1, -0.2, 0.3, -1.0, 0.2, 0.5, -0.1];
+        forward_kinematics(&model, &mut data, &q).unwrap();
+        let honest = data.world_from_joint[6];
+        let plant_marker = |data: &mut Data| {
+            data.parent_from_joint[6].trans.x += 1.0;
+            data.world_current = false;
+        };
+        plant_marker(&mut data);
+        forward_kinematics(&model, &mut data, &q).unwrap();
+        assert!((data.world_from_joint[6].trans - honest.trans).norm() > 0.5, "the placements were recomputed at the same q");
+        let mut other = q;
+        other[0] += 1e-3;
+        forward_kinematics(&model, &mut data, &other).unwrap();
+        forward_kinematics(&model, &mut data, &q).unwrap();
+        assert_eq!(data.world_from_joint[6], honest, "another q did not recompute");
+        plant_marker(&mut data);
+        forward_kinematics(&model.clone(), &mut data, &q).unwrap();
+        assert!((data.world_from_joint[6].trans - honest.trans).norm() > 0.5, "a clone is the same tree");
+        forward_kinematics(&Model::from_urdf_str(urdf).unwrap(), &mut data, &q).unwrap();
+        assert_eq!(data.world_from_joint[6], honest, "another parse did not recompute");
+    }
+
     /// The coordinate-axis shortcuts give `placement · X_J(q)` of Rodrigues' formula, for each axis and sign.
     #[test]
     fn coordinate_axis_rotations_equal_rodrigues() {

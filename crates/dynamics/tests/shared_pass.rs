@@ -33,7 +33,8 @@ fn algorithms_at_the_same_configuration_share_the_placements_with_identical_resu
 }
 
 /// The wrong answers a remembered placement could give, if it were reused too widely: another robot with as many
-/// joints (the Panda and the iiwa have 7 each), a configuration a few ulps away, and a clone (which may reuse them).
+/// joints (the Panda and the iiwa have 7 each), a configuration a few ulps away, and a clone (which may reuse them;
+/// the unit test in `src/fk.rs` shows which calls do reuse them).
 #[test]
 fn remembered_placements_are_not_reused_for_another_model_or_another_configuration() {
     let panda = Model::from_urdf_file(model_path("panda_arm7.urdf")).unwrap();
@@ -44,7 +45,7 @@ fn remembered_placements_are_not_reused_for_another_model_or_another_configurati
     dynamics::crba(&panda, &mut data, &q).unwrap();
     let want = dynamics::crba(&iiwa, &mut Data::new(&iiwa), &q).unwrap().clone();
     assert_eq!(*dynamics::crba(&iiwa, &mut data, &q).unwrap(), want, "the iiwa got the Panda's placements");
-    // The same robot parsed twice is two trees; equal as models, and each computes its own placements.
+    // The same robot parsed twice is two trees, equal as models: the results are the same either way.
     let again = Model::from_urdf_file(model_path("iiwa.urdf")).unwrap();
     assert_eq!(again, iiwa);
     assert_eq!(format!("{again:?}"), format!("{iiwa:?}"), "the Debug text (a cache key elsewhere) must not show the tree's id");

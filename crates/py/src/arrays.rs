@@ -264,9 +264,9 @@ where
     }
 }
 
-/// Evaluates `kernel` on every sample of `args` with the GIL released, each sample writing `out_shape` numbers
-/// (row-major). Returns an array of shape `out_shape` for one sample (a float if `out_shape` is empty), or
-/// `(N, *out_shape)` for a batch.
+/// Evaluates `kernel` on every sample of `args` (a batch with the GIL released), each sample writing `out_shape`
+/// numbers (row-major). Returns an array of shape `out_shape` for one sample (a float if `out_shape` is empty),
+/// or `(N, *out_shape)` for a batch.
 pub(crate) fn evaluate<'py, K>(
     py: Python<'py>,
     model: &PyModel,
@@ -316,7 +316,7 @@ where
 
     match batch {
         None => {
-            // One sample: copy the few inputs (one allocation) so that no Python memory is read without the GIL.
+            // One sample: copy the few inputs (one allocation) into the contiguous row-major layout the kernel reads.
             let total: usize = lens.iter().sum();
             let mut flat = Vec::with_capacity(total);
             for a in arrays.iter().flatten() {

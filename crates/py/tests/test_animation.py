@@ -1,6 +1,7 @@
 """python -m taskspace animate and taskspace.animation: a non-empty GIF of the robot that ran, under Agg."""
 
 import shutil
+import sys
 
 import matplotlib
 import numpy as np
@@ -30,6 +31,8 @@ def test_a_run_and_its_mcap_log_animate_alike(tmp_path):
     duration = r.t[-1] - r.t[0]
     assert frames(from_run) == frames(from_log) == len(np.arange(r.t[0], r.t[-1], 0.2)) > 5, duration
     assert from_run.stat().st_size > 10_000 and from_log.stat().st_size > 10_000
+    # drawn on a Figure of its own: no pyplot figure is left open, the backend is the user's
+    assert "matplotlib.pyplot" not in sys.modules or not sys.modules["matplotlib.pyplot"].get_fignums()
 
 
 def test_the_figure_is_the_robot_that_ran():
@@ -68,4 +71,9 @@ def test_bad_requests_are_refused(tmp_path, capsys):
             animate(r, tmp_path / "run.mp4")
     assert main(["animate", "--mcap", str(tmp_path / "missing.mcap"), "--out", str(tmp_path / "x.gif")]) == 2
     assert "missing.mcap" in capsys.readouterr().err
+    # an option of a new run beside a log would be ignored: refused instead
+    log = tmp_path / "run.mcap"
+    ts.simulate("vel", condition="ideal", mcap=str(log), **SHORT)
+    assert main(["animate", "--mcap", str(log), "--condition", "sarcos", "--law", "dyn1", "--out", str(tmp_path / "x.gif")]) == 2
+    assert "--law, --condition do not apply" in capsys.readouterr().err
     assert not (tmp_path / "x.gif").exists()

@@ -166,10 +166,10 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--error-plot", default=None, help="save the task error over time")
 
     a = sub.add_parser("animate", help="a run, or an MCAP log of one, as a 3-D animation of the arm (GIF, or MP4 with ffmpeg)")
-    a.add_argument("--law", default="khatib", help=_LAWS_HELP + " (default khatib; ignored with --mcap)")
+    a.add_argument("--law", default="khatib", help=_LAWS_HELP + " (default khatib)")
     _common(a, "hydraulic")
     a.add_argument("--period", type=float, default=2.0, help="seconds per figure-8 cycle (default 2)")
-    a.add_argument("--mcap", default=None, metavar="LOG", help="animate this log (written by --mcap) instead of a new run")
+    a.add_argument("--mcap", default=None, metavar="LOG", help="animate this log (written by --mcap: its own robot, law and condition) instead of a new run")
     a.add_argument("--out", required=True, help="the animation: .gif, or .mp4 when ffmpeg is on the PATH")
     a.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
     a.add_argument("--speed", type=float, default=1.0, help="playback speed, multiple of real time (default 1)")
@@ -340,6 +340,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if args.command == "tune":
             _tune(args)
             return 0
+        if args.command == "animate" and args.mcap:
+            # The log's own run: its robot, law and condition. Any run option given besides would be ignored.
+            defaults = vars(_parser().parse_args(["animate", "--out", args.out]))
+            own = ("command", "mcap", "out", "fps", "speed")
+            given = [f"--{k.replace('_', '-')}" for k, v in vars(args).items() if k not in own and v != defaults[k]]
+            if given:
+                raise ValueError(f"--mcap animates the log's own run (its robot, law and condition); {', '.join(given)} do not apply")
+            from .animation import animate
+
+            print(f"animation written to {animate(args.mcap, args.out, fps=args.fps, speed=args.speed)}", file=sys.stderr)
+            return 0
         options = dict(condition=_condition(args), gains=_gains(args), seed=args.seed, model_error=args.model_error, robot=_robot(args))
         if args.command == "table":
             result = table(laws=args.laws, periods=args.periods, **options)
@@ -357,7 +368,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         elif args.command == "animate":
             from .animation import animate
 
-            run = args.mcap if args.mcap else simulate(args.law, period=args.period, **options)
+            run = simulate(args.law, period=args.period, **options)
             print(f"animation written to {animate(run, args.out, fps=args.fps, speed=args.speed)}", file=sys.stderr)
         elif args.command == "simulate":
             r = simulate(args.law, period=args.period, mcap=args.mcap, **options)

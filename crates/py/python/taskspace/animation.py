@@ -68,12 +68,9 @@ def animate(run, out: Union[str, "os.PathLike[str]"], *, fps: int = 20, speed: f
         raise ValueError(f"animate: {out} must end in one of {', '.join(FORMATS)}")
     if not (fps > 0 and speed > 0):
         raise ValueError(f"animate: fps and speed must be positive, got fps={fps}, speed={speed}")
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "pdf", "svg", "ps", "cairo"):
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib import animation
+
+    from .analysis import _figure_class
 
     if out.suffix.lower() == ".mp4" and not animation.writers.is_available("ffmpeg"):
         raise ValueError("animate: an .mp4 needs ffmpeg on the PATH; write a .gif instead")
@@ -89,7 +86,8 @@ def animate(run, out: Union[str, "os.PathLike[str]"], *, fps: int = 20, speed: f
 
     points = np.concatenate([segments.reshape(-1, 3), x_d, np.zeros((1, 3))])
     centre, half = 0.5 * (points.max(0) + points.min(0)), 0.55 * float((points.max(0) - points.min(0)).max())
-    fig = plt.figure(figsize=(5, 5), dpi=dpi)
+    # A Figure of its own, without pyplot: the user's backend and figures are left alone.
+    fig = _figure_class()(figsize=(5, 5), dpi=dpi)
     ax = fig.add_subplot(projection="3d")
     # Look at the task plane (the desired path's normal, from its principal axes) from 30 degrees aside and above.
     normal = np.linalg.svd(x_d - x_d.mean(0), full_matrices=False)[2][-1]
@@ -120,8 +118,5 @@ def animate(run, out: Union[str, "os.PathLike[str]"], *, fps: int = 20, speed: f
     movie = animation.FuncAnimation(fig, draw, frames=len(pick), blit=False)
     writer = animation.PillowWriter(fps=fps) if out.suffix.lower() == ".gif" else animation.FFMpegWriter(fps=fps)
     out.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        movie.save(out, writer=writer, dpi=dpi)
-    finally:
-        plt.close(fig)
+    movie.save(out, writer=writer, dpi=dpi)
     return out

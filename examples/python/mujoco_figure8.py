@@ -2,6 +2,7 @@
 
     python examples/python/mujoco_figure8.py --law khatib                  # the default arm, 4 s per cycle
     python examples/python/mujoco_figure8.py --law dyn2 --robot panda --period 2 --geometry
+    python examples/python/mujoco_figure8.py --law khatib --mujoco-dynamics   # M and bias forces from MuJoCo
 
 MuJoCo (``pip install mujoco``) compiles the robot's URDF; the law runs with taskspace's own model of the robot
 (exact here: the same URDF). Every control period the state is read from ``MjData`` (``qpos``, ``qvel``), the law's
@@ -129,9 +130,31 @@ def check_conventions(model, robot: ts.Robot, order: np.ndarray, seed: int = 3) 
     return worst
 
 
-def run(law: str, robot: ts.Robot, period: float, geometry: bool = False, condition: str = "ideal") -> dict:
+def mujoco_terms(model, data, robot: ts.Robot, order: np.ndarray, q: np.ndarray, v: np.ndarray) -> dict:
+    """The law's dynamics terms from MuJoCo at the current state (``mj_fullM`` and ``qfrc_bias``, in taskspace's
+    joint order), with the task kinematics (``x``, ``J``, ``J̇ q̇``, ``J̇``) of taskspace's model."""
+    import mujoco
+
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    m, frame, offset = robot.model, robot.task_frame, robot.task_offset
+    x = ts.frame_placement(m, q, frame) @ np.append(offset, 1.0)
+    return {
+        "mass_matrix": full[np.ix_(order, order)],
+        "bias": data.qfrc_bias[order].copy(),
+        "x": x[:3],
+        "jacobian": ts.point_jacobian(m, q, frame, offset),
+        "jdot_qdot": ts.point_classical_acceleration(m, q, v, frame, offset),
+        "jdot": ts.point_jacobian_time_variation(m, q, v, frame, offset),
+    }
+
+
+def run(law: str, robot: ts.Robot, period: float, geometry: bool = False, condition: str = "ideal", mujoco_dynamics: bool = False) -> dict:
     """The law on the figure-8 in MuJoCo, with the control and integration settings of ``condition``'s native plant.
-    Returns the RMS and the largest task error (m) over the measurement window, and the check's residual."""
+    With ``mujoco_dynamics`` the law takes ``M`` and the bias forces from MuJoCo every step (``Controller.step``'s
+    ``terms``) instead of computing them with its own model. Returns the RMS and the largest task error (m) over
+    the measurement window, and the check's residual."""
     import mujoco
 
     plant = ts.Plant(condition, robot=robot)
@@ -158,7 +181,8 @@ def run(law: str, robot: ts.Robot, period: float, geometry: bool = False, condit
         x = ts.frame_placement(robot.model, q, robot.task_frame) @ np.append(robot.task_offset, 1.0)
         if start <= t <= end:
             errors.append(np.linalg.norm(x_d - x[:3]))
-        tau = np.clip(controller.step(q, v, x_d, xdot_d, xddot_d, dt), -effort, effort)
+        terms = mujoco_terms(model, data, robot, order, q, v) if mujoco_dynamics else None
+        tau = np.clip(controller.step(q, v, x_d, xdot_d, xddot_d, dt, terms=terms), -effort, effort)
         data.qfrc_applied[order] = tau
         for _ in range(substeps):
             mujoco.mj_step(model, data)
@@ -179,9 +203,10 @@ def main(argv=None) -> int:
     parser.add_argument("--robot", default="sarcos", choices=ts.Robot.bundled_names())
     parser.add_argument("--period", type=float, default=4.0, help="seconds per figure-8 cycle")
     parser.add_argument("--geometry", action="store_true", help="keep the URDF's boxes, cylinders and spheres")
+    parser.add_argument("--mujoco-dynamics", action="store_true", help="the law takes M and the bias forces from MuJoCo (not law 1)")
     args = parser.parse_args(argv)
     robot = ts.Robot.bundled(args.robot)
-    mj = run(args.law, robot, args.period, args.geometry)
+    mj = run(args.law, robot, args.period, args.geometry, mujoco_dynamics=args.mujoco_dynamics)
     law = mj["law"]
     native = ts.simulate(law, robot=robot, condition="ideal", period=args.period).metrics
     print(

@@ -62,7 +62,8 @@ impl From<ControlError> for Failure {
             ControlError::InvalidPeriod(_)
             | ControlError::ZeroQuaternion { .. }
             | ControlError::InvalidGain { .. }
-            | ControlError::TaskKindChanged { .. } => TaskspaceStatus::InvalidArgument,
+            | ControlError::TaskKindChanged { .. }
+            | ControlError::TermsUnsupported { .. } => TaskspaceStatus::InvalidArgument,
             ControlError::EmptyStack | ControlError::StackReference { .. } | ControlError::InvalidLimit { .. } => {
                 TaskspaceStatus::InvalidArgument
             }

@@ -78,6 +78,7 @@ fn main() -> ExitCode {
             xddot_d: &zero,
             dt: 1e-3,
             feedback: None,
+            terms: None,
         };
         law.step(&input, &mut tau).expect("step");
         *checksum += black_box(&tau)[0];

@@ -1,13 +1,13 @@
 //! Law 4, `acc1`: see [`Acc1`].
 
-use taskspace_dynamics::{rnea, Model};
+use taskspace_dynamics::Model;
 
 use crate::controller::{workspace_accessors, workspace_setters, StepInput, TaskController};
 use crate::error::ControlError;
 use crate::gains::Gains;
 use crate::law::Law;
 use crate::task::Task;
-use crate::workspace::{Kinematics, Level, Workspace};
+use crate::workspace::{inverse_dynamics, Kinematics, Level, Workspace};
 
 /// Law 4, `acc1`: simplified acceleration-based control, variation 1 (the inertia matrix premultiplies the null
 /// space term), paper Section III-B.2, eqs. (32)-(36):
@@ -53,7 +53,9 @@ impl TaskController for Acc1 {
         ws.damped_posture_term(input.qdot);
         ws.redundancy_resolution(Level::Acceleration);
         // (32) τ = M q̈_r + C + g
-        ws.tau.copy_from_slice(rnea(&ws.model, &mut ws.data, input.q, input.qdot, ws.n1.as_slice())?.as_slice());
+        ws.tau.copy_from(
+            inverse_dynamics((&ws.model, &mut ws.data), input.terms.as_ref(), (input.q, input.qdot, ws.n1.as_slice()), &mut ws.inverse_dynamics)?,
+        );
         ws.finish(tau)
     }
 }

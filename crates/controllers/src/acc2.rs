@@ -1,13 +1,13 @@
 //! Law 5, `acc2`: see [`Acc2`].
 
-use taskspace_dynamics::{rnea, Model};
+use taskspace_dynamics::Model;
 
 use crate::controller::{workspace_accessors, workspace_setters, StepInput, TaskController};
 use crate::error::ControlError;
 use crate::gains::Gains;
 use crate::law::Law;
 use crate::task::Task;
-use crate::workspace::{Kinematics, Level, Workspace};
+use crate::workspace::{inverse_dynamics, Kinematics, Level, Workspace};
 
 /// Law 5, `acc2`: simplified acceleration-based control, variation 2 (no inertia matrix on the null space term),
 /// paper Section III-B.3, eqs. (37)-(42). The law the paper found best on the real robot.
@@ -57,7 +57,7 @@ impl TaskController for Acc2 {
         ws.damped_posture_term(input.qdot);
         ws.pinv.project(&ws.jac, ws.n3.as_slice(), ws.n2.as_mut_slice());
         // (38) τ = rnea(q, q̇, q̈_r) + N ξ₂
-        let t = rnea(&ws.model, &mut ws.data, input.q, input.qdot, ws.n1.as_slice())?;
+        let t = inverse_dynamics((&ws.model, &mut ws.data), input.terms.as_ref(), (input.q, input.qdot, ws.n1.as_slice()), &mut ws.inverse_dynamics)?;
         for i in 0..ws.tau.len() {
             ws.tau[i] = t[i] + ws.n2[i];
         }

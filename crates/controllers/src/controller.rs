@@ -32,6 +32,35 @@ pub struct StepInput<'a> {
     /// A measured task position and velocity; when present the law uses it for `e` and `ė` instead of the
     /// forward kinematics of `q` (`J`, `J̇ q̇` and the dynamics still use `q`, `q̇`).
     pub feedback: Option<TaskFeedback<'a>>,
+    /// The dynamics and task kinematics the caller already has for this state; when present the law uses them
+    /// instead of its own model (see [`DynamicsTerms`]).
+    pub terms: Option<DynamicsTerms<'a>>,
+}
+
+/// The terms of a step that a caller may already have for the measured state, from MuJoCo (`mj_fullM`,
+/// `qfrc_bias`, `mj_jacSite`) or from a robot's own model: with them a law computes no dynamics or kinematics
+/// of its own model. Matrices are row-major; `J`, `J̇ q̇` and `x` are those of the law's task (its frame and
+/// offset), in world axes like the law's own: rows 0..3 the task point's linear velocity, 3..6 (a pose task)
+/// the angular velocity.
+///
+/// Every law but law 1 uses them: its feedforward (14) is the inverse dynamics at its integrated posture
+/// `q_r`, which a caller's terms at the measured `q` cannot give, so it refuses them
+/// ([`ControlError::TermsUnsupported`]). Law 3 with the analytic `J̇†` (the default) needs `jdot` as well.
+#[derive(Clone, Copy, Debug)]
+pub struct DynamicsTerms<'a> {
+    /// The joint-space inertia `M(q)`, n x n.
+    pub mass_matrix: &'a [f64],
+    /// The bias forces `C(q, q̇) q̇ + g(q)` (MuJoCo's `qfrc_bias`), n.
+    pub bias: &'a [f64],
+    /// The task position `x`: [`Task::coordinates`] numbers (3, or 7 for a pose: position and quaternion
+    /// `[w, x, y, z]`).
+    pub x: &'a [f64],
+    /// The task Jacobian `J`, m x n.
+    pub jacobian: &'a [f64],
+    /// The task bias acceleration `J̇ q̇` (the classical acceleration of the task point at `q̈ = 0`), m.
+    pub jdot_qdot: &'a [f64],
+    /// `J̇` itself, m x n: law 3 with [`crate::PinvRate::Analytic`] only.
+    pub jdot: Option<&'a [f64]>,
 }
 
 /// A direct measurement of the task position `x` and velocity `ẋ` (same layouts as `x_d`, `xdot_d`).
@@ -46,7 +75,14 @@ pub struct TaskFeedback<'a> {
 impl<'a> StepInput<'a> {
     /// An input without task feedback.
     pub fn new(q: &'a [f64], qdot: &'a [f64], x_d: &'a [f64], xdot_d: &'a [f64], xddot_d: &'a [f64], dt: f64) -> Self {
-        StepInput { q, qdot, x_d, xdot_d, xddot_d, dt, feedback: None }
+        StepInput { q, qdot, x_d, xdot_d, xddot_d, dt, feedback: None, terms: None }
+    }
+
+    /// The same input with the caller's dynamics and task kinematics for this state (see [`DynamicsTerms`]).
+    #[must_use]
+    pub fn with_terms(mut self, terms: DynamicsTerms<'a>) -> Self {
+        self.terms = Some(terms);
+        self
     }
 
     /// The same input with a measured task position and velocity.

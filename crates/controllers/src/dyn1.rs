@@ -1,6 +1,6 @@
 //! Law 7, `dyn1`: see [`Dyn1`].
 
-use taskspace_dynamics::{nle, Model};
+use taskspace_dynamics::Model;
 
 use crate::controller::{workspace_accessors, workspace_setters, StepInput, TaskController};
 use crate::error::ControlError;
@@ -8,7 +8,7 @@ use crate::gains::Gains;
 use crate::law::Law;
 use crate::linalg::mul_tr_add;
 use crate::task::Task;
-use crate::workspace::{Kinematics, Workspace};
+use crate::workspace::{bias_forces, Kinematics, Workspace};
 
 /// Law 7, `dyn1`: dynamical decoupling control, variation 1 (no inertia matrix on the null space term, `C` and
 /// `g` compensated in joint space), paper Section III-C.2, eqs. (55)-(59):
@@ -50,10 +50,10 @@ impl TaskController for Dyn1 {
         let ws = &mut self.ws;
         ws.begin(input, tau, Kinematics::Bias)?;
         ws.acceleration_reference(input.xddot_d);
-        ws.factor_inertia(input.q)?;
+        ws.factor_inertia(input.q, input.terms.as_ref())?;
         // (55) τ = C + g + τ_null + Jᵀ F, with τ_null (57) in n3
         ws.damped_posture_term(input.qdot);
-        let bias = nle(&ws.model, &mut ws.data, input.q, input.qdot)?;
+        let bias = bias_forces((&ws.model, &mut ws.data), input.terms.as_ref(), (input.q, input.qdot), &mut ws.inverse_dynamics)?;
         for i in 0..ws.tau.len() {
             ws.tau[i] = bias[i] + ws.n3[i];
         }

@@ -1,6 +1,6 @@
 //! Law 8, `dyn2`: see [`Dyn2`].
 
-use taskspace_dynamics::{rnea, Model};
+use taskspace_dynamics::Model;
 
 use crate::controller::{workspace_accessors, workspace_setters, StepInput, TaskController};
 use crate::error::ControlError;
@@ -8,7 +8,7 @@ use crate::gains::Gains;
 use crate::law::Law;
 use crate::linalg::{mul, mul_tr_add};
 use crate::task::Task;
-use crate::workspace::{Kinematics, Workspace};
+use crate::workspace::{inverse_dynamics, Kinematics, Workspace};
 
 /// Law 8, `dyn2`: dynamical decoupling control, variation 2 (the inertia matrix premultiplies the null space
 /// term, `C` and `g` compensated in joint space), paper Section III-C.3, eqs. (60)-(65):
@@ -50,10 +50,12 @@ impl TaskController for Dyn2 {
         let ws = &mut self.ws;
         ws.begin(input, tau, Kinematics::Bias)?;
         ws.acceleration_reference(input.xddot_d);
-        ws.factor_inertia(input.q)?;
+        ws.factor_inertia(input.q, input.terms.as_ref())?;
         // (63) q̈₀ into n3; (61) τ = M q̈₀ + C + g + Jᵀ F
         ws.damped_posture_term(input.qdot);
-        ws.tau.copy_from_slice(rnea(&ws.model, &mut ws.data, input.q, input.qdot, ws.n3.as_slice())?.as_slice());
+        ws.tau.copy_from(
+            inverse_dynamics((&ws.model, &mut ws.data), input.terms.as_ref(), (input.q, input.qdot, ws.n3.as_slice()), &mut ws.inverse_dynamics)?,
+        );
         // (62) with the projector: F = M̄ [ẍ_r - J̇ q̇ - J q̈₀]
         mul(&ws.jac, ws.n3.as_slice(), ws.m1.as_mut_slice());
         for i in 0..ws.m1.len() {

@@ -6,6 +6,14 @@
 /// A step never panics and never returns a non-finite torque: it returns one of these instead.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
 pub enum ControlError {
+    /// A law given the caller's dynamics terms that it cannot use ([`crate::DynamicsTerms`]).
+    #[error("law {law} cannot use the caller's dynamics terms: {reason}")]
+    TermsUnsupported {
+        /// The law's short name.
+        law: &'static str,
+        /// Why.
+        reason: &'static str,
+    },
     /// An input or output slice, or a per-joint gain vector, of the wrong length.
     #[error("{what} has {got} elements, expected {expected}")]
     DimensionMismatch {

@@ -1,7 +1,7 @@
 //! Law 3, `hsu`: see [`Hsu`].
 
 use nalgebra::DMatrix;
-use taskspace_dynamics::{rnea, Model};
+use taskspace_dynamics::Model;
 
 use crate::controller::{workspace_accessors, StepInput, TaskController};
 use crate::error::ControlError;
@@ -10,7 +10,7 @@ use crate::law::Law;
 use crate::linalg::mul;
 use crate::posture::posture_gradient_rate;
 use crate::task::Task;
-use crate::workspace::{BackwardDifference, Kinematics, Level, Workspace};
+use crate::workspace::{inverse_dynamics, BackwardDifference, Kinematics, Level, Workspace};
 
 /// Law 3, `hsu`: Hsu's acceleration-based control (Hsu, Hauser & Sastry 1989), paper Section III-B.1,
 /// eqs. (20)-(31), in the paper's rearranged form (26)-(29) with `h = ξ₁ = -α ∇g`:
@@ -81,7 +81,9 @@ impl TaskController for Hsu {
 
     fn step(&mut self, input: &StepInput<'_>, tau: &mut [f64]) -> Result<(), ControlError> {
         let ws = &mut self.ws;
-        ws.begin(input, tau, Kinematics::Rate)?;
+        // J̇ itself only for the analytic J̇† (the numerical one differences J†)
+        let kinematics = if ws.gains.hsu_pinv_rate == PinvRate::Analytic { Kinematics::Rate } else { Kinematics::Bias };
+        ws.begin(input, tau, kinematics)?;
         ws.acceleration_reference(input.xddot_d); // (21)
         ws.factor_pinv()?;
         // w = q̇ - ξ₁ = q̇ + α ∇g into n2, and u = J w into m1
@@ -108,7 +110,9 @@ impl TaskController for Hsu {
         // (27)-(28) q̈_r = J† (ẍ_r - J̇ q̇) + N ξ₂ into n1
         ws.redundancy_resolution(Level::Acceleration);
         // (26) τ = M q̈_r + C + g
-        ws.tau.copy_from_slice(rnea(&ws.model, &mut ws.data, input.q, input.qdot, ws.n1.as_slice())?.as_slice());
+        ws.tau.copy_from(
+            inverse_dynamics((&ws.model, &mut ws.data), input.terms.as_ref(), (input.q, input.qdot, ws.n1.as_slice()), &mut ws.inverse_dynamics)?,
+        );
         ws.finish(tau)
     }
 }

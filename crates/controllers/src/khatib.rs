@@ -1,6 +1,6 @@
 //! Law 6, `khatib`: see [`Khatib`].
 
-use taskspace_dynamics::{nle, Model};
+use taskspace_dynamics::Model;
 
 use crate::controller::{workspace_accessors, workspace_setters, StepInput, TaskController};
 use crate::error::ControlError;
@@ -8,7 +8,7 @@ use crate::gains::Gains;
 use crate::law::Law;
 use crate::linalg::mul_tr_add;
 use crate::task::Task;
-use crate::workspace::{Kinematics, Workspace};
+use crate::workspace::{bias_forces, Kinematics, Workspace};
 
 /// Law 6, `khatib`: Khatib's operational space control (Khatib 1987), paper Section III-C.1, eqs. (43)-(54):
 ///
@@ -52,10 +52,10 @@ impl TaskController for Khatib {
         let ws = &mut self.ws;
         ws.begin(input, tau, Kinematics::Bias)?;
         ws.acceleration_reference(input.xddot_d); // (48)
-        ws.factor_inertia(input.q)?;
+        ws.factor_inertia(input.q, input.terms.as_ref())?;
         // τ_null into n3; C + g - τ_null into n2
         ws.damped_posture_term(input.qdot);
-        let bias = nle(&ws.model, &mut ws.data, input.q, input.qdot)?;
+        let bias = bias_forces((&ws.model, &mut ws.data), input.terms.as_ref(), (input.q, input.qdot), &mut ws.inverse_dynamics)?;
         for i in 0..ws.n2.len() {
             ws.n2[i] = bias[i] - ws.n3[i];
         }

@@ -6,7 +6,9 @@
 //! the robot (which may differ from the plant's: that difference is the point of the study) and a preallocated
 //! workspace, stepped at the control rate with the measured joint state, the task reference and the sampling
 //! period ([`StepInput`]). One step allocates nothing, and returns a typed [`ControlError`] instead of
-//! panicking or producing a non-finite torque.
+//! panicking or producing a non-finite torque. A caller that already has the dynamics and task kinematics of the
+//! measured state (MuJoCo's `mj_fullM` and `qfrc_bias`, a robot's own model) passes them with
+//! [`StepInput::with_terms`] ([`DynamicsTerms`]), and the law then computes none of its own (all but law 1).
 //!
 //! ```
 //! use taskspace_controllers::{Gains, Law, StepInput, Task};
@@ -116,7 +118,7 @@ pub use acc1::Acc1;
 pub use acc2::Acc2;
 pub use cholesky::{Damping, SpdFactor};
 pub use closed_loop::{ClosedLoopSpec, Conversion};
-pub use controller::{StepInput, StepReport, TaskController, TaskFeedback};
+pub use controller::{DynamicsTerms, StepInput, StepReport, TaskController, TaskFeedback};
 pub use dyn1::Dyn1;
 pub use dyn2::Dyn2;
 pub use error::ControlError;

@@ -1,13 +1,13 @@
 //! Law 2, `vel`: see [`Vel`].
 
-use taskspace_dynamics::{rnea, Model};
+use taskspace_dynamics::Model;
 
 use crate::controller::{workspace_accessors, workspace_setters, StepInput, TaskController};
 use crate::error::ControlError;
 use crate::gains::Gains;
 use crate::law::Law;
 use crate::task::Task;
-use crate::workspace::{BackwardDifference, Kinematics, Level, Workspace};
+use crate::workspace::{inverse_dynamics, BackwardDifference, Kinematics, Level, Workspace};
 
 /// Law 2, `vel`: velocity-based control without joint velocity integration, paper Section III-A.2,
 /// eqs. (15)-(19).
@@ -60,7 +60,7 @@ impl TaskController for Vel {
         // (12) q̈_r into n2
         self.difference.update(ws.n1.as_slice(), input.dt, ws.n2.as_mut_slice());
         // (17) τ = rnea(q, q̇, q̈_r) + K_qd (q̇_r - q̇)
-        let t = rnea(&ws.model, &mut ws.data, input.q, input.qdot, ws.n2.as_slice())?;
+        let t = inverse_dynamics((&ws.model, &mut ws.data), input.terms.as_ref(), (input.q, input.qdot, ws.n2.as_slice()), &mut ws.inverse_dynamics)?;
         let kqd = &ws.gains.kqd;
         for i in 0..ws.tau.len() {
             ws.tau[i] = t[i] + kqd[i] * (ws.n1[i] - input.qdot[i]);

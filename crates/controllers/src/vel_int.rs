@@ -77,6 +77,12 @@ impl TaskController for VelInt {
     }
 
     fn step(&mut self, input: &StepInput<'_>, tau: &mut [f64]) -> Result<(), ControlError> {
+        if input.terms.is_some() {
+            return Err(ControlError::TermsUnsupported {
+                law: "vel-int",
+                reason: "its feedforward (14) is the inverse dynamics at the integrated posture q_r, not at the measured q",
+            });
+        }
         let ws = &mut self.ws;
         ws.begin(input, tau, Kinematics::Position)?;
         ws.velocity_reference(input.xdot_d); // (10)

@@ -7,17 +7,17 @@
 //! law itself, once: `τ = M q̈_r + C + g` is one RNEA call `rnea(q, q̇, q̈_r)` (laws 1-5, 8), so `M` is only formed
 //! (CRBA) by the laws that must invert it (6-8).
 
-use nalgebra::{DMatrix, DVector};
-use taskspace_dynamics::{crba, forward_kinematics, Data, Model};
+use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
+use taskspace_dynamics::{crba, forward_kinematics, nle, rnea, Data, Model};
 
-use crate::controller::{StepInput, StepReport};
+use crate::controller::{DynamicsTerms, StepInput, StepReport};
 use crate::error::{check_len, check_vector, ControlError};
 use crate::gains::Gains;
 use crate::inertia_pinv::InertiaWeightedPinv;
 use crate::linalg::mul;
 use crate::pinv::DampedPinv;
 use crate::posture::posture_cost_and_gradient;
-use crate::task::{orientation_error, quaternion_from_slice, Rates, Task, TaskFrame};
+use crate::task::{orientation_error, quaternion_from_slice, Rates, Task, TaskFrame, TaskPlacement};
 
 /// The level of a redundancy resolution: joint velocities (5) or accelerations (6).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -75,6 +75,9 @@ pub(crate) struct Workspace {
     pub(crate) m1: DVector<f64>,
     /// The torque of this step (n), copied to the caller's buffer only when it is complete and finite.
     pub(crate) tau: DVector<f64>,
+    /// `M` (n x n) from the caller's [`DynamicsTerms`], and `M a + C + g` from them or from RNEA (n).
+    pub(crate) terms_mass: DMatrix<f64>,
+    pub(crate) inverse_dynamics: DVector<f64>,
     pub(crate) report: StepReport,
 }
 
@@ -106,6 +109,8 @@ impl Workspace {
             n3: DVector::zeros(n),
             m1: DVector::zeros(m),
             tau: DVector::zeros(n),
+            terms_mass: DMatrix::zeros(n, n),
+            inverse_dynamics: DVector::zeros(n),
             report: StepReport::default(),
         })
     }
@@ -122,14 +127,19 @@ impl Workspace {
     pub(crate) fn begin(&mut self, input: &StepInput<'_>, tau: &[f64], kinematics: Kinematics) -> Result<(), ControlError> {
         self.check(input, tau)?;
         let (q, v) = (input.q, input.qdot);
-        // x, J, ẋ = J q̇ and J̇ q̇ (or J̇) from the joint placements of one forward kinematics
-        forward_kinematics(&self.model, &mut self.data, q)?;
-        let rates = match kinematics {
-            Kinematics::Position => Rates::None,
-            Kinematics::Bias => Rates::Bias(&mut self.jdot_v),
-            Kinematics::Rate => Rates::Full(&mut self.jdot, &mut self.jdot_v),
+        let placement = match &input.terms {
+            Some(terms) => self.caller_kinematics(terms, v, kinematics)?,
+            None => {
+                // x, J, ẋ = J q̇ and J̇ q̇ (or J̇) from the joint placements of one forward kinematics
+                forward_kinematics(&self.model, &mut self.data, q)?;
+                let rates = match kinematics {
+                    Kinematics::Position => Rates::None,
+                    Kinematics::Bias => Rates::Bias(&mut self.jdot_v),
+                    Kinematics::Rate => Rates::Full(&mut self.jdot, &mut self.jdot_v),
+                };
+                self.frame.kinematics(&self.model, &self.data, v, (&mut self.jac, &mut self.xdot), rates)
+            }
         };
-        let placement = self.frame.kinematics(&self.model, &self.data, v, (&mut self.jac, &mut self.xdot), rates);
         // ẋ = J q̇ unless measured; e = x_d - x, ė = ẋ_d - ẋ
         let xdot = match input.feedback {
             Some(f) => f.xdot,
@@ -176,6 +186,19 @@ impl Workspace {
         if self.frame.pose && quaternion_from_slice(&input.x_d[3..7]).is_none() {
             return Err(ControlError::ZeroQuaternion { what: "x_d" });
         }
+        if let Some(t) = input.terms {
+            check_vector("terms.mass_matrix", t.mass_matrix, n * n)?;
+            check_vector("terms.bias", t.bias, n)?;
+            check_vector("terms.x", t.x, c)?;
+            check_vector("terms.jacobian", t.jacobian, m * n)?;
+            check_vector("terms.jdot_qdot", t.jdot_qdot, m)?;
+            if let Some(jdot) = t.jdot {
+                check_vector("terms.jdot", jdot, m * n)?;
+            }
+            if self.frame.pose && quaternion_from_slice(&t.x[3..7]).is_none() {
+                return Err(ControlError::ZeroQuaternion { what: "terms.x" });
+            }
+        }
         if let Some(f) = input.feedback {
             check_vector("feedback.x", f.x, c)?;
             check_vector("feedback.xdot", f.xdot, m)?;
@@ -210,9 +233,37 @@ impl Workspace {
         Ok(())
     }
 
-    /// `M(q)` (CRBA) and the factors of `M_λ` and `J M_λ⁻¹ Jᵀ (+ λ_x I)` for `J̄`, `M̄`.
-    pub(crate) fn factor_inertia(&mut self, q: &[f64]) -> Result<(), ControlError> {
-        let mass = crba(&self.model, &mut self.data, q)?;
+    /// `x`, `J`, `ẋ = J q̇` and `J̇ q̇` (and `J̇` for [`Kinematics::Rate`]) from the caller's terms (checked by
+    /// [`Workspace::check`]), instead of the model's kinematics.
+    fn caller_kinematics(&mut self, terms: &DynamicsTerms<'_>, v: &[f64], kinematics: Kinematics) -> Result<TaskPlacement, ControlError> {
+        copy_rows(terms.jacobian, &mut self.jac);
+        if kinematics == Kinematics::Rate {
+            let jdot = terms.jdot.ok_or(ControlError::TermsUnsupported {
+                law: "hsu",
+                reason: "the analytic J̇† needs terms.jdot (J̇, m x n); give it, or use gains.hsu_pinv_rate = numerical",
+            })?;
+            copy_rows(jdot, &mut self.jdot);
+        }
+        self.jdot_v.copy_from_slice(terms.jdot_qdot);
+        crate::linalg::mul(&self.jac, v, self.xdot.as_mut_slice());
+        let x = terms.x;
+        let rotation = if self.frame.pose {
+            quaternion_from_slice(&x[3..7]).ok_or(ControlError::ZeroQuaternion { what: "terms.x" })?
+        } else {
+            UnitQuaternion::identity()
+        };
+        Ok(TaskPlacement { position: Vector3::new(x[0], x[1], x[2]), rotation })
+    }
+
+    /// `M(q)` (the caller's, or CRBA) and the factors of `M_λ` and `J M_λ⁻¹ Jᵀ (+ λ_x I)` for `J̄`, `M̄`.
+    pub(crate) fn factor_inertia(&mut self, q: &[f64], terms: Option<&DynamicsTerms<'_>>) -> Result<(), ControlError> {
+        let mass = match terms {
+            Some(t) => {
+                copy_rows(t.mass_matrix, &mut self.terms_mass);
+                &self.terms_mass
+            }
+            None => crba(&self.model, &mut self.data, q)?,
+        };
         let (ridge_m, ridge_x) = self.jbar.factor(mass, &self.jac, &self.gains.regularization)?;
         self.report.inertia_ridge = ridge_m;
         self.report.task_inertia_ridge = ridge_x;
@@ -260,6 +311,49 @@ impl Workspace {
         tau.copy_from_slice(self.tau.as_slice());
         Ok(())
     }
+}
+
+/// The row-major matrix `rows` into `out` (as many rows and columns as `out`).
+pub(crate) fn copy_rows(rows: &[f64], out: &mut DMatrix<f64>) {
+    let n = out.ncols();
+    for r in 0..out.nrows() {
+        for c in 0..n {
+            out[(r, c)] = rows[r * n + c];
+        }
+    }
+}
+
+/// `τ = M(q) a + C(q, q̇) q̇ + g(q)` into `out`: RNEA of the law's model, or `M a + bias` from the caller's terms.
+pub(crate) fn inverse_dynamics<'o>(
+    (model, data): (&Model, &mut Data),
+    terms: Option<&DynamicsTerms<'_>>,
+    (q, qdot, a): (&[f64], &[f64], &[f64]),
+    out: &'o mut DVector<f64>,
+) -> Result<&'o DVector<f64>, ControlError> {
+    match terms {
+        Some(t) => {
+            let n = out.len();
+            for (r, o) in out.iter_mut().enumerate() {
+                *o = t.bias[r] + t.mass_matrix[r * n..(r + 1) * n].iter().zip(a).map(|(m, x)| m * x).sum::<f64>();
+            }
+        }
+        None => out.copy_from(rnea(model, data, q, qdot, a)?),
+    }
+    Ok(out)
+}
+
+/// The bias forces `C(q, q̇) q̇ + g(q)` into `out`: the law's model (`nle`), or the caller's terms.
+pub(crate) fn bias_forces<'o>(
+    (model, data): (&Model, &mut Data),
+    terms: Option<&DynamicsTerms<'_>>,
+    (q, qdot): (&[f64], &[f64]),
+    out: &'o mut DVector<f64>,
+) -> Result<&'o DVector<f64>, ControlError> {
+    match terms {
+        Some(t) => out.copy_from_slice(t.bias),
+        None => out.copy_from(nle(model, data, q, qdot)?),
+    }
+    Ok(out)
 }
 
 /// The backward difference `(x(t) - x(t - Δt)) / Δt` of (12), with its one-step memory. On the first step

@@ -10,7 +10,8 @@ use std::cell::Cell;
 use common::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use taskspace_controllers::{Gains, Law, PinvRate, StepInput, Task};
+use taskspace_controllers::{DynamicsTerms, Gains, Law, PinvRate, StepInput, Task};
+use taskspace_dynamics::{crba, nle, Data};
 
 struct Counting;
 
@@ -94,6 +95,31 @@ fn a_step_allocates_nothing() {
 
 /// A step of a three-task stack (both levels, with and without a preferred command) and of the metric law
 /// (every metric) allocates nothing.
+#[test]
+fn a_step_with_the_callers_terms_allocates_nothing() {
+    for (name, model, task, gains) in cases() {
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let mut data = Data::new(&model);
+        let (q, v) = random_state(&model, &mut rng);
+        let k = kinematics(&model, &task, &q, &v);
+        let (x_d, xdot_d, xddot_d) = random_reference(&task, &k.x, &mut rng);
+        let mass: Vec<f64> = crba(&model, &mut data, &q).unwrap().transpose().as_slice().to_vec();
+        let bias = nle(&model, &mut data, &q, &v).unwrap().as_slice().to_vec();
+        let jac: Vec<f64> = k.jac.transpose().as_slice().to_vec();
+        let terms = DynamicsTerms { mass_matrix: &mass, bias: &bias, x: &k.x, jacobian: &jac, jdot_qdot: &k.jdot_v, jdot: Some(&jac) };
+        let input = StepInput::new(&q, &v, &x_d, &xdot_d, &xddot_d, 0.002).with_terms(terms);
+        let mut tau = vec![0.0; 7];
+        for law in Law::all().into_iter().filter(|l| *l != Law::VelInt) {
+            let mut c = build(law, &model, &task, &gains);
+            for step in 0..3 {
+                let (result, allocations) = counted(|| c.step(&input, &mut tau));
+                result.unwrap();
+                assert_eq!(allocations, 0, "{law:?} {name}: step {step} with terms allocated {allocations} times");
+            }
+        }
+    }
+}
+
 #[test]
 fn a_stack_or_metric_law_step_allocates_nothing() {
     use taskspace_controllers::{Metric, MetricLaw, Nominal, StackInput, StackLevel, StackTask, Task, TaskReference, TaskStack};

@@ -101,9 +101,14 @@ pub(crate) fn float64_array<'a, 'py>(
 
 /// A fixed-size float64 vector argument that is not batched (e.g. a point offset), copied.
 pub(crate) fn fixed_vector(func: &str, name: &str, obj: &Bound<'_, PyAny>, len: usize) -> PyResult<Vec<f64>> {
-    let expected = shape_text(&[len]);
+    fixed_array(func, name, obj, &[len])
+}
+
+/// A float64 array argument of exactly `shape`, copied in row-major order.
+pub(crate) fn fixed_array(func: &str, name: &str, obj: &Bound<'_, PyAny>, shape: &[usize]) -> PyResult<Vec<f64>> {
+    let expected = shape_text(shape);
     let array = float64_array(func, name, obj, &expected)?;
-    if array.shape() != [len] {
+    if array.shape() != shape {
         return Err(PyValueError::new_err(format!(
             "{func}: {name} must have shape {expected}, got shape {}",
             shape_text(array.shape())

@@ -4,9 +4,10 @@ use std::sync::Mutex;
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use taskspace_controllers::{Gains, Law, StepInput, Task, TaskController};
+use pyo3::types::PyDict;
+use taskspace_controllers::{DynamicsTerms, Gains, Law, StepInput, Task, TaskController};
 
-use crate::arrays::fixed_vector;
+use crate::arrays::{fixed_array, fixed_vector};
 use crate::errors::{control_error, guard, TaskspaceError};
 use crate::model::PyModel;
 use crate::sim::{json_arg, json_value, law_arg, to_json};
@@ -88,8 +89,12 @@ impl PyController {
 
     /// Joint torques (n,) for one sampling instant: measured `q`, `qdot` (n,), the reference `x_d` (3, or 7 for
     /// a pose), `xdot_d`, `xddot_d` (m,), the period `dt` (s); optionally a measured task position `x` and
-    /// velocity `xdot` (e.g. from vision), used for the task error instead of the kinematics of `q`.
-    #[pyo3(signature = (q, qdot, x_d, xdot_d, xddot_d, dt, x = None, xdot = None))]
+    /// velocity `xdot` (e.g. from vision), used for the task error instead of the kinematics of `q`; optionally
+    /// `terms`, the dynamics and task kinematics the caller already has for this state (from MuJoCo, or a
+    /// robot's own model), used instead of the controller's model: a dict with `mass_matrix` (n, n), `bias`
+    /// (n,) (C q̇ + g, MuJoCo's `qfrc_bias`), `x` (3 or 7), `jacobian` (m, n), `jdot_qdot` (m,), and `jdot`
+    /// (m, n) for law 3 with the analytic J̇† (the Rust `DynamicsTerms`; law 1 refuses terms).
+    #[pyo3(signature = (q, qdot, x_d, xdot_d, xddot_d, dt, x = None, xdot = None, terms = None))]
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &self,
@@ -102,6 +107,7 @@ impl PyController {
         dt: f64,
         x: Option<&Bound<'py, PyAny>>,
         xdot: Option<&Bound<'py, PyAny>>,
+        terms: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let f = "Controller.step";
         let (n, m, c) = (self.n, self.m, self.coordinates);
@@ -115,6 +121,7 @@ impl PyController {
             (None, None) => None,
             _ => return Err(TaskspaceError::new_err(format!("{f}: give both x and xdot (a task measurement), or neither"))),
         };
+        let terms = terms.map(|d| OwnedTerms::from_dict(f, d, n, m, c)).transpose()?;
         let mut tau = vec![0.0; n];
         let result = py.detach(|| {
             guard(f, || {
@@ -122,6 +129,9 @@ impl PyController {
                     let mut input = StepInput::new(&q, &qdot, &x_d, &xdot_d, &xddot_d, dt);
                     if let Some((x, xdot)) = &feedback {
                         input = input.with_feedback(x, xdot);
+                    }
+                    if let Some(t) = &terms {
+                        input = input.with_terms(t.view());
                     }
                     c.step(&input, &mut tau)
                 })
@@ -197,5 +207,52 @@ impl PyController {
 
     fn __repr__(&self) -> String {
         format!("Controller('{}', law {}, nv={}, task_dim={})", self.law.short_name(), self.law.paper_number(), self.n, self.m)
+    }
+}
+
+/// The `terms` dict of `Controller.step`, copied (row-major) with its shapes checked.
+struct OwnedTerms {
+    mass_matrix: Vec<f64>,
+    bias: Vec<f64>,
+    x: Vec<f64>,
+    jacobian: Vec<f64>,
+    jdot_qdot: Vec<f64>,
+    jdot: Option<Vec<f64>>,
+}
+
+impl OwnedTerms {
+    fn from_dict(f: &str, d: &Bound<'_, PyDict>, n: usize, m: usize, coordinates: usize) -> PyResult<Self> {
+        const KEYS: [&str; 6] = ["mass_matrix", "bias", "x", "jacobian", "jdot_qdot", "jdot"];
+        for key in d.keys() {
+            let key: String = key.extract()?;
+            if !KEYS.contains(&key.as_str()) {
+                return Err(TaskspaceError::new_err(format!("{f}: terms has an unknown key '{key}' (keys: {})", KEYS.join(", "))));
+            }
+        }
+        let get = |key: &str, shape: &[usize]| -> PyResult<Vec<f64>> {
+            let value = d
+                .get_item(key)?
+                .ok_or_else(|| TaskspaceError::new_err(format!("{f}: terms has no '{key}' (it needs {})", KEYS[..5].join(", "))))?;
+            fixed_array(f, &format!("terms['{key}']"), &value, shape)
+        };
+        Ok(OwnedTerms {
+            mass_matrix: get("mass_matrix", &[n, n])?,
+            bias: get("bias", &[n])?,
+            x: get("x", &[coordinates])?,
+            jacobian: get("jacobian", &[m, n])?,
+            jdot_qdot: get("jdot_qdot", &[m])?,
+            jdot: if d.contains("jdot")? { Some(get("jdot", &[m, n])?) } else { None },
+        })
+    }
+
+    fn view(&self) -> DynamicsTerms<'_> {
+        DynamicsTerms {
+            mass_matrix: &self.mass_matrix,
+            bias: &self.bias,
+            x: &self.x,
+            jacobian: &self.jacobian,
+            jdot_qdot: &self.jdot_qdot,
+            jdot: self.jdot.as_deref(),
+        }
     }
 }

@@ -33,6 +33,37 @@ def test_every_law_tracks_in_mujoco_as_on_the_native_plant(robot):
         assert mj["max_error"] == pytest.approx(native.max_error, rel=1e-3), law
 
 
+def test_every_law_but_law_1_tracks_alike_with_mujocos_mass_matrix_and_bias_forces():
+    """Controller.step(terms=...) with MuJoCo's mj_fullM and qfrc_bias: the same errors as with the law's own model
+    (to 0.1 %), and law 1, whose feedforward is at its integrated posture, refuses them by name."""
+    arm = ts.Robot.bundled("panda")
+    for law in ts.LAWS:
+        if law == "vel-int":
+            with pytest.raises(ts.TaskspaceError, match="law vel-int cannot use the caller's dynamics terms"):
+                example.run(law, arm, 2.0, mujoco_dynamics=True)
+            continue
+        own = example.run(law, arm, 2.0)
+        theirs = example.run(law, arm, 2.0, mujoco_dynamics=True)
+        assert theirs["rms_error"] == pytest.approx(own["rms_error"], rel=1e-3), law
+
+
+def test_controller_terms_are_checked_by_name():
+    arm = ts.Robot.default_arm()
+    c = ts.Controller("khatib", arm.model, arm.task_frame)
+    q, v = np.asarray(arm.rest), np.zeros(7)
+    x = ts.frame_placement(arm.model, q, arm.task_frame)[:3, 3]
+    terms = {"mass_matrix": ts.crba(arm.model, q), "bias": ts.nle(arm.model, q, v), "x": x,
+             "jacobian": ts.frame_jacobian(arm.model, q, arm.task_frame)[:3], "jdot_qdot": np.zeros(3)}
+    args = (q, v, x + 0.01, np.zeros(3), np.zeros(3), 0.002)
+    np.testing.assert_allclose(c.step(*args, terms=terms), c.step(*args), rtol=1e-10, atol=1e-10)
+    with pytest.raises(ValueError, match=r"terms\['mass_matrix'\] must have shape \(7, 7\)"):
+        c.step(*args, terms={**terms, "mass_matrix": np.zeros((6, 6))})
+    with pytest.raises(ts.TaskspaceError, match="terms has no 'bias'"):
+        c.step(*args, terms={k: v for k, v in terms.items() if k != "bias"})
+    with pytest.raises(ts.TaskspaceError, match="terms has an unknown key 'mass'"):
+        c.step(*args, terms={**terms, "mass": 1.0})
+
+
 def test_the_command_line_with_geometry():
     done = subprocess.run(
         [sys.executable, str(EXAMPLE), "--law", "6", "--robot", "panda", "--period", "2", "--geometry"],

@@ -151,8 +151,17 @@ impl TaskController for Constrained {
         self.inner.step(input, self.tau.as_mut_slice())?;
         let n = self.model.nv();
         let (q, v) = (input.q, input.qdot);
-        self.mass.copy_from(crba(&self.model, &mut self.data, q)?);
-        self.bias.copy_from(nle(&self.model, &mut self.data, q, v)?);
+        // The inner law used the caller's terms if given; the limits' QP uses the same M and bias.
+        match &input.terms {
+            Some(t) => {
+                crate::workspace::copy_rows(t.mass_matrix, &mut self.mass);
+                self.bias.copy_from_slice(t.bias);
+            }
+            None => {
+                self.mass.copy_from(crba(&self.model, &mut self.data, q)?);
+                self.bias.copy_from(nle(&self.model, &mut self.data, q, v)?);
+            }
+        }
         let reg = &self.inner.gains().regularization;
         self.mass_factor.factor(&self.mass, reg)?;
         for i in 0..n {

@@ -135,6 +135,9 @@ impl MetricLaw {
     pub fn step(&mut self, input: &StepInput<'_>, tau: &mut [f64]) -> Result<(), ControlError> {
         let ws = &mut self.ws;
         let (n, m) = (ws.model.nv(), ws.task.dim());
+        if input.terms.is_some() {
+            return Err(ControlError::TermsUnsupported { law: "metric", reason: "not implemented for the metric law yet" });
+        }
         ws.begin(input, tau, Kinematics::Bias)?;
         ws.acceleration_reference(input.xddot_d);
         let reg = &ws.gains.regularization;

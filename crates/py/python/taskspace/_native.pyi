@@ -162,6 +162,7 @@ class Controller:
         dt: float,
         x: Optional[F64] = None,
         xdot: Optional[F64] = None,
+        terms: Optional[Mapping[str, F64]] = None,
     ) -> F64: ...
     def reset(self) -> None: ...
     @property

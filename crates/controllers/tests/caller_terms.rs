@@ -6,7 +6,9 @@ mod common;
 
 use common::*;
 use nalgebra::{DMatrix, Vector3};
-use taskspace_controllers::{ControlError, DynamicsTerms, Gains, Law, PinvRate, StepInput, Task, TaskController};
+use taskspace_controllers::{
+    Constrained, ControlError, DynamicsTerms, Gains, Law, Limits, Metric, MetricLaw, Nominal, PinvRate, StepInput, Task, TaskController,
+};
 use taskspace_dynamics::{crba, frame_jacobian_time_variation, nle, point_jacobian_time_variation, Data, Model};
 
 /// The terms of `model` for `task` at `(q, v)`, row-major, as a caller with its own copy of the model has them.
@@ -52,9 +54,13 @@ fn build(law: Law, model: &Model, task: &Task, gains: &Gains) -> Box<dyn TaskCon
 }
 
 fn assert_close(what: &str, a: &[f64], b: &[f64]) {
+    assert_within(what, a, b, 1e-10);
+}
+
+fn assert_within(what: &str, a: &[f64], b: &[f64], relative: f64) {
     let scale = 1.0 + b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let err = a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-    assert!(err <= 1e-10 * scale, "{what}: max difference {err:e} (scale {scale:e})\n {a:?}\n {b:?}");
+    assert!(err <= relative * scale, "{what}: max difference {err:e} (scale {scale:e})\n {a:?}\n {b:?}");
 }
 
 #[test]
@@ -75,6 +81,48 @@ fn the_models_own_terms_give_the_models_torques_for_every_law_but_law_1() {
                 given.step(&input.with_terms(terms.view()), &mut b).unwrap();
                 assert_close(&format!("{name}, {law:?} ({:?}), step {k}", g.hsu_pinv_rate), &b, &a);
                 assert_close(&format!("{name}, {law:?}: task error"), given.task_error(), own.task_error());
+            }
+        }
+    }
+}
+
+#[test]
+fn the_metric_law_and_the_constrained_laws_use_the_models_terms_like_their_model() {
+    for (name, model, task, gains) in cases() {
+        let inputs = samples(&model, &task, 37, 6);
+        for metric in [Metric::InverseInertia, Metric::InverseInertiaSquared, Metric::Identity] {
+            for nominal in [Nominal::Torque, Nominal::CompensatedTorque, Nominal::CompensatedAcceleration] {
+                let new = || MetricLaw::new(model.clone(), task.clone(), gains.clone(), metric, nominal).unwrap();
+                let (mut own, mut given) = (new(), new());
+                let (mut a, mut b) = (vec![0.0; model.nv()], vec![0.0; model.nv()]);
+                for (k, s) in inputs.iter().enumerate() {
+                    let input = StepInput::new(&s.q, &s.v, &s.x_d, &s.xdot_d, &s.xddot_d, 0.002);
+                    let terms = terms_of(&model, &task, &s.q, &s.v);
+                    own.step(&input, &mut a).unwrap();
+                    given.step(&input.with_terms(terms.view()), &mut b).unwrap();
+                    assert_close(&format!("{name}, metric {metric:?}, {nominal:?}, step {k}"), &b, &a);
+                }
+            }
+        }
+        // limits tight enough that the QP decides some of the steps: its M and bias are the caller's too
+        let mut tight = Limits::from_model(&model, 20.0);
+        tight.torque.iter_mut().for_each(|t| *t *= 0.2);
+        for law in [Law::Acc1, Law::Khatib, Law::Dyn2] {
+            let new = || Constrained::new(law, model.clone(), task.clone(), gains.clone(), tight.clone()).unwrap();
+            let (mut own, mut given) = (new(), new());
+            let (mut a, mut b) = (vec![0.0; model.nv()], vec![0.0; model.nv()]);
+            for (k, s) in inputs.iter().enumerate() {
+                let input = StepInput::new(&s.q, &s.v, &s.x_d, &s.xdot_d, &s.xddot_d, 0.002);
+                let terms = terms_of(&model, &task, &s.q, &s.v);
+                let (r_own, r_given) = (own.step(&input, &mut a), given.step(&input.with_terms(terms.view()), &mut b));
+                assert_eq!(r_own.is_ok(), r_given.is_ok(), "{name}, constrained {law:?}, step {k}: {r_own:?} vs {r_given:?}");
+                assert_eq!(own.was_constrained(), given.was_constrained(), "{name}, constrained {law:?}, step {k}");
+                if r_own.is_ok() {
+                    // The QP's interior-point solution is exact to its stopping tolerance (qp.rs, 1e-7 on the
+                    // gap and feasibility), not to round-off: the round-off between the two M's moves it within
+                    // that (measured up to 2e-8 relative); checked at ten times the tolerance.
+                    assert_within(&format!("{name}, constrained {law:?}, step {k}"), &b, &a, 1e-6);
+                }
             }
         }
     }

@@ -3,7 +3,7 @@
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
-use taskspace_dynamics::{nle, Model};
+use taskspace_dynamics::Model;
 
 use crate::cholesky::SpdFactor;
 use crate::controller::{StepInput, StepReport};
@@ -13,7 +13,7 @@ use crate::linalg::mul;
 use crate::pinv::{position_mean, position_row_mean};
 use crate::spectral_floor::RegularizedInertia;
 use crate::task::Task;
-use crate::workspace::{Kinematics, Workspace};
+use crate::workspace::{bias_forces, copy_rows, Kinematics, Workspace};
 
 /// The metric `W` of the cost `‖u - u₁‖²_W = (u - u₁)ᵀ W (u - u₁)`, in terms of the controller's inertia matrix
 /// `M_λ` (`M` with the spectral floor of laws 6-8, [`crate::Regularization`]; `M` itself on a consistent model).
@@ -131,17 +131,18 @@ impl MetricLaw {
         self.ws.report
     }
 
-    /// Computes the joint torques `tau` (n) for one sampling instant (the input of [`crate::TaskController::step`]).
+    /// Computes the joint torques `tau` (n) for one sampling instant (the input of [`crate::TaskController::step`]),
+    /// from the caller's [`crate::DynamicsTerms`] when the input has them.
     pub fn step(&mut self, input: &StepInput<'_>, tau: &mut [f64]) -> Result<(), ControlError> {
         let ws = &mut self.ws;
         let (n, m) = (ws.model.nv(), ws.task.dim());
-        if input.terms.is_some() {
-            return Err(ControlError::TermsUnsupported { law: "metric", reason: "not implemented for the metric law yet" });
-        }
         ws.begin(input, tau, Kinematics::Bias)?;
         ws.acceleration_reference(input.xddot_d);
         let reg = &ws.gains.regularization;
-        self.mass.copy_from(taskspace_dynamics::crba(&ws.model, &mut ws.data, input.q)?);
+        match &input.terms {
+            Some(terms) => copy_rows(terms.mass_matrix, &mut self.mass),
+            None => self.mass.copy_from(taskspace_dynamics::crba(&ws.model, &mut ws.data, input.q)?),
+        }
         let ridge_m = self.mass_factor.factor(&self.mass, reg)?;
         // K = M_λ⁻¹ Jᵀ, column i from row i of J
         for i in 0..m {
@@ -188,7 +189,7 @@ impl MetricLaw {
         ws.report.task_inertia_ridge = ridge_x;
         // the paper's null-space term into n3, C + g into n2, u₁
         ws.damped_posture_term(input.qdot);
-        ws.n2.copy_from(nle(&ws.model, &mut ws.data, input.q, input.qdot)?);
+        bias_forces((&ws.model, &mut ws.data), input.terms.as_ref(), (input.q, input.qdot), &mut ws.n2)?;
         match self.nominal {
             Nominal::Torque => self.u1.copy_from(&ws.n3),
             Nominal::CompensatedTorque => {

@@ -83,7 +83,7 @@ impl From<taskspace_dynamics::Error> for Failure {
         let status = match &e {
             E::DimensionMismatch { .. } => TaskspaceStatus::DimensionMismatch,
             E::NonFinite { .. } => TaskspaceStatus::NonFinite,
-            E::UnknownFrame(_) | E::UnknownJoint(_) => TaskspaceStatus::InvalidArgument,
+            E::UnknownFrame(_) | E::UnknownJoint(_) | E::InvalidArmature { .. } => TaskspaceStatus::InvalidArgument,
             E::NotPositiveDefinite { .. } => TaskspaceStatus::Numerical,
             _ => TaskspaceStatus::Model,
         };

@@ -41,7 +41,8 @@ pub fn aba<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], tau: &[f
         let joint = &model.joints[i];
         let s = joint.kind.subspace();
         let u_col = data.articulated[i] * s;
-        let d = s.dot(&u_col);
+        // the rotor adds its inertia to the joint's own: D_i = Sᵀ I^A_i S + armature_i
+        let d = s.dot(&u_col) + joint.armature;
         // D = 0 (a massless subtree on this joint) means M is singular: say so rather than return NaN.
         if d.is_nan() || d <= 0.0 {
             return Err(crate::error::Error::NotPositiveDefinite { index: i, pivot: d });

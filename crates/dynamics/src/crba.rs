@@ -1,4 +1,5 @@
-//! Composite rigid body algorithm: the joint-space inertia matrix `M(q)` (Featherstone, Table 6.2).
+//! Composite rigid body algorithm: the joint-space inertia matrix `M(q)` (Featherstone, Table 6.2), with the
+//! joints' rotor inertias ([`crate::Joint::armature`]) on its diagonal.
 
 use nalgebra::DMatrix;
 
@@ -26,7 +27,7 @@ pub(crate) fn crba_pass(model: &Model, data: &mut Data) {
         let joint = &model.joints[i];
         // F = I^c_i S_i ;  M_ii = S_iᵀ F
         let mut f = joint.kind.inertia_times_subspace(&data.composite[i]);
-        mass[i * n + i] = joint.kind.project(&f);
+        mass[i * n + i] = joint.kind.project(&f) + joint.armature;
         // Walk up the support: F = λX*_j F ;  M_λi = M_iλ = S_λᵀ F
         let mut j = i;
         while let Some(p) = model.joints[j].parent {

@@ -115,6 +115,14 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
+    /// A rotor inertia that is negative or not finite ([`crate::Model::with_armature`]).
+    #[error("joint '{joint}' has an invalid armature {value} (must be finite and >= 0)")]
+    InvalidArmature {
+        /// The joint.
+        joint: String,
+        /// The value given.
+        value: f64,
+    },
     /// No frame of that name.
     #[error("no frame named '{0}' (every link is a frame)")]
     UnknownFrame(String),

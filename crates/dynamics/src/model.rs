@@ -91,6 +91,12 @@ pub struct Joint {
     pub damping: f64,
     /// Coulomb friction from the URDF `<dynamics friction>` (N m); data only, not used by RNEA/CRBA.
     pub friction: f64,
+    /// The rotor inertia reflected through the joint's transmission (N m s²/rad, or kg for a prismatic joint),
+    /// Pinocchio's `model.armature` and MuJoCo's joint `armature`: it adds `armature` to `M`'s diagonal (CRBA),
+    /// `armature q̈` to the torque (RNEA) and `armature` to the joint's articulated inertia `D` (ABA), and
+    /// `½ armature q̇²` to the kinetic energy. A URDF has no such field: zero unless [`Model::with_armature`]
+    /// sets it.
+    pub armature: f64,
     /// The URDF child link of this joint.
     pub child_link: String,
 }
@@ -240,6 +246,26 @@ impl Model {
     /// The joint names in q/v order.
     pub fn joint_names(&self) -> Vec<&str> {
         self.joints.iter().map(|j| j.name.as_str()).collect()
+    }
+
+    /// The same model with the rotor inertias `armature` (one per joint, q/v order, each finite and `>= 0`; see
+    /// [`Joint::armature`]). The placements a [`crate::Data`] remembers stay valid: the kinematics do not change.
+    pub fn with_armature(mut self, armature: &[f64]) -> Result<Self> {
+        if armature.len() != self.joints.len() {
+            return Err(Error::DimensionMismatch { what: "armature", expected: self.joints.len(), got: armature.len() });
+        }
+        if let Some((joint, &value)) = self.joints.iter().zip(armature).find(|(_, a)| !(a.is_finite() && **a >= 0.0)) {
+            return Err(Error::InvalidArmature { joint: joint.name.clone(), value });
+        }
+        for (joint, &a) in self.joints.iter_mut().zip(armature) {
+            joint.armature = a;
+        }
+        Ok(self)
+    }
+
+    /// The rotor inertias, one per joint in q/v order (zero for a model from a URDF).
+    pub fn armature(&self) -> Vec<f64> {
+        self.joints.iter().map(|j| j.armature).collect()
     }
 
     /// The same model with the body of joint `index` given another inertia (for model-error studies and

@@ -11,6 +11,9 @@
 //! viscous column `q̇_i` (columns `10 n + i`) and a Coulomb column `tanh(q̇_i / w)` (columns `11 n + i`), so that
 //! `τ = Y π` with `π = (π_0, ..., π_{n-1}, b_0, ..., b_{n-1}, f_0, ..., f_{n-1})`.
 //!
+//! `Y π` is the rigid bodies' torque: a model with rotor inertias ([`crate::Joint::armature`]) has
+//! `rnea(q, q̇, q̈) = Y π + armature ∘ q̈`.
+//!
 //! The pass is RNEA's (Featherstone Table 5.1) with the body force split into parameter columns: the body
 //! force `f_j = I_j a_j + v_j ×* I_j v_j` is linear in `π_j`, `f_j = A_j π_j` with `A_j` 6 x 10, and
 //! `τ_i = S_iᵀ Σ_{j ∈ subtree(i)} iX*_j f_j`. So block `(i, j)` of `Y` is `S_iᵀ iX*_j A_j` for every ancestor

@@ -1,5 +1,6 @@
 //! Recursive Newton-Euler inverse dynamics, `τ = M(q) a + C(q, v) v + g(q)`, and the nonlinear effects
-//! `nle = C(q, v) v + g(q)` (Featherstone, *Rigid Body Dynamics Algorithms*, Table 5.1).
+//! `nle = C(q, v) v + g(q)` (Featherstone, *Rigid Body Dynamics Algorithms*, Table 5.1). `M` includes the
+//! rotor inertias ([`crate::Joint::armature`]), which are constant and so add nothing to `nle`.
 
 use nalgebra::DVector;
 
@@ -17,6 +18,10 @@ pub fn rnea<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], a: &[f6
     check_vector("a", a, n)?;
     joint_transforms(model, data, q);
     rnea_passes(model, data, v, Some(a));
+    // the rotors: τ_i += armature_i a_i (they add to M's diagonal only, so nle is unchanged)
+    for ((tau, joint), a) in data.tau.iter_mut().zip(&model.joints).zip(a) {
+        *tau += joint.armature * a;
+    }
     Ok(&data.tau)
 }
 

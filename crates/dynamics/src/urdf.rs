@@ -288,6 +288,7 @@ fn build(robot: &urdf_rs::Robot) -> Result<Model> {
                         limits: limits(uj, continuous)?,
                         damping,
                         friction,
+                        armature: 0.0,
                         child_link: child.name.clone(),
                     };
                     // The attachment is replaced by the joint's own body when the child is popped.

@@ -37,6 +37,7 @@ pub(crate) fn dynamics_error(context: &str, err: &Error) -> PyErr {
         | Error::NonFinite { .. }
         | Error::UnknownFrame(_)
         | Error::UnknownJoint(_)
+        | Error::InvalidArmature { .. }
         | Error::NotPositiveDefinite { .. } => TaskspaceError::new_err(msg),
         _ => UrdfError::new_err(msg),
     }

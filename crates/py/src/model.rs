@@ -168,6 +168,21 @@ impl PyModel {
         Ok(PyModel { derived: self.derived.clone(), ..PyModel::from_parts(model, self.urdf.clone(), self.path.clone())? })
     }
 
+    /// The same robot with rotor inertias (n,) (N m s²/rad, or kg for a prismatic joint; each finite and >= 0),
+    /// added to M's diagonal as MuJoCo's joint `armature` and Pinocchio's `model.armature` are: `crba`, `rnea`,
+    /// `aba`, the energies and every controller and plant built from the model include them.
+    fn with_armature(&self, armature: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let a = fixed_vector("Model.with_armature", "armature", armature, self.model.nv())?;
+        let model = self.model.clone().with_armature(&a).map_err(|e| dynamics_error("Model.with_armature", &e))?;
+        Ok(PyModel { derived: self.derived.clone(), ..PyModel::from_parts(model, self.urdf.clone(), self.path.clone())? })
+    }
+
+    /// The rotor inertias (n,), zero for a model loaded from a URDF (see `with_armature`).
+    #[getter]
+    fn armature<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_iter(py, self.model.joints().iter().map(|j| j.armature))
+    }
+
     /// The robot name from the URDF.
     #[getter]
     fn name(&self) -> &str {
@@ -285,7 +300,7 @@ impl PyModel {
         format!("Model('{}', nv={}, frames={})", self.model.name(), self.model.nv(), self.model.frames().len())
     }
 
-    /// Pickling: rebuilt from the URDF text and gravity.
+    /// Pickling: rebuilt from the URDF text, gravity and rotor inertias.
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let py = slf.py();
         let this = slf.get();
@@ -298,6 +313,7 @@ impl PyModel {
                 this.urdf.to_string().into_pyobject(py)?.into_any(),
                 vec![g.x, g.y, g.z].into_pyobject(py)?.into_any(),
                 this.path.clone().into_pyobject(py)?.into_any(),
+                this.model.armature().into_pyobject(py)?.into_any(),
             ],
         )?;
         Ok((rebuild, args))
@@ -305,12 +321,15 @@ impl PyModel {
 
     /// Rebuilds a pickled model.
     #[staticmethod]
-    #[pyo3(signature = (urdf, gravity, path=None))]
-    fn _from_state(py: Python<'_>, urdf: &str, gravity: [f64; 3], path: Option<PathBuf>) -> PyResult<Self> {
-        let model = py
+    #[pyo3(signature = (urdf, gravity, path=None, armature=None))]
+    fn _from_state(py: Python<'_>, urdf: &str, gravity: [f64; 3], path: Option<PathBuf>, armature: Option<Vec<f64>>) -> PyResult<Self> {
+        let mut model = py
             .detach(|| guard("Model._from_state", || Model::from_urdf_str(urdf)))?
             .map_err(|e| dynamics_error("", &e))?
             .with_gravity(nalgebra::Vector3::from(gravity));
+        if let Some(a) = armature {
+            model = model.with_armature(&a).map_err(|e| dynamics_error("Model._from_state", &e))?;
+        }
         PyModel::from_parts(model, Arc::from(urdf), path)
     }
 }
@@ -409,6 +428,12 @@ impl PyJoint {
     #[getter]
     fn friction(&self) -> f64 {
         self.joint.friction
+    }
+
+    /// The rotor inertia reflected to the joint (`Model.with_armature`; 0 from a URDF).
+    #[getter]
+    fn armature(&self) -> f64 {
+        self.joint.armature
     }
 
     /// The URDF child link.

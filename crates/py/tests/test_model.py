@@ -79,6 +79,32 @@ def test_with_gravity_scales_gravity_torques(panda, rng):
     np.testing.assert_allclose(ts.gravity(zero_g, q), 0.0, atol=1e-15)
 
 
+def test_rotor_inertia_adds_to_the_mass_matrix_diagonal_pickles_and_is_checked(panda, rng):
+    """Model.with_armature: M + diag(armature), rnea + armature * a, aba its inverse; a pickle keeps it; a bad
+    value names its joint; a Robot (whose records name it by its URDF) refuses a geared model."""
+    armature = np.linspace(0.1, 0.4, 7)
+    geared = panda.with_armature(armature)
+    np.testing.assert_array_equal(panda.armature, np.zeros(7))
+    q, v, a = rng.uniform(-1, 1, (3, 7))
+    np.testing.assert_array_equal(ts.crba(geared, q), ts.crba(panda, q) + np.diag(armature))
+    np.testing.assert_allclose(ts.rnea(geared, q, v, a), ts.rnea(panda, q, v, a) + armature * a, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(ts.aba(geared, q, v, ts.rnea(geared, q, v, a)), a, rtol=1e-9, atol=1e-9)
+    np.testing.assert_array_equal(ts.nle(geared, q, v), ts.nle(panda, q, v))
+    clone = pickle.loads(pickle.dumps(geared))
+    np.testing.assert_array_equal(clone.armature, armature)
+    np.testing.assert_array_equal(ts.crba(clone, q), ts.crba(geared, q))
+    bad = armature.copy()
+    bad[3] = -0.2
+    with pytest.raises(ts.TaskspaceError, match=r"Model.with_armature: joint 'panda_joint4' has an invalid armature -0.2"):
+        panda.with_armature(bad)
+    with pytest.raises(ValueError, match=r"armature must have shape \(7,\)"):
+        panda.with_armature(np.zeros(6))
+    with pytest.raises(ts.TaskspaceError, match="rotor inertias"):
+        ts.Robot(geared, "panda_hand_tcp")
+    with pytest.raises(ts.TaskspaceError, match="gravity"):
+        ts.Robot(panda.with_gravity(np.zeros(3)), "panda_hand_tcp")
+
+
 def test_default_robot_loads(sarcos):
     assert sarcos.nv == 7
     q = np.zeros(7)

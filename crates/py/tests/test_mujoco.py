@@ -107,3 +107,38 @@ def test_an_inertia_that_differs_is_found_by_the_convention_check():
     with pytest.raises(ValueError, match=r"disagree on (M|bias)"):
         example.check_conventions(heavier, arm, order)
     assert np.isfinite(example.check_conventions(example.mujoco_model(arm, 5e-4), arm, order))
+
+
+@pytest.mark.parametrize("robot", ["sarcos", "panda"])
+def test_rotor_inertia_is_mujocos_joint_armature(robot):
+    """Model.with_armature against MuJoCo's dof_armature on the same compiled arm: mj_fullM = crba,
+    qfrc_inverse of mj_inverse = rnea, and qacc of mj_forward under a torque = aba, to 1e-9 relative."""
+    arm = ts.Robot.bundled(robot)
+    model = example.mujoco_model(arm, 0.001)
+    order = example.joint_order(model, arm)
+    armature = np.linspace(0.05, 0.35, arm.model.nv)
+    model.dof_armature[order] = armature
+    geared = arm.model.with_armature(armature)
+    np.testing.assert_array_equal(geared.armature, armature)
+    rng = np.random.default_rng(11)
+    q = arm.rest + rng.uniform(-0.3, 0.3, arm.model.nv)
+    v, a, tau = rng.uniform(-1, 1, (3, arm.model.nv))
+    data = mujoco.MjData(model)
+    data.qpos[order], data.qvel[order] = q, v
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+
+    def close(got, want):
+        return float(np.max(np.abs(got - want)) / (1.0 + np.max(np.abs(want))))
+
+    assert close(full[np.ix_(order, order)], ts.crba(geared, q)) < 1e-9
+    assert close(full[np.ix_(order, order)], ts.crba(arm.model, q) + np.diag(armature)) < 1e-9
+    data.qacc[order] = a
+    mujoco.mj_inverse(model, data)
+    assert close(data.qfrc_inverse[order], ts.rnea(geared, q, v, a)) < 1e-9
+    data.qfrc_applied[order] = tau
+    mujoco.mj_forward(model, data)
+    assert close(data.qacc[order], ts.aba(geared, q, v, tau)) < 1e-9
+    # and the rotors matter: without them taskspace's aba is far from MuJoCo's
+    assert close(data.qacc[order], ts.aba(arm.model, q, v, tau)) > 1e-3

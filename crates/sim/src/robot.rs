@@ -182,7 +182,9 @@ pub struct Robot {
 impl Robot {
     /// A robot from its model and the URDF text it was built from: `source` says where the text came from (a
     /// path, `bundled:NAME`, or empty). The task frame must exist and the rest posture pass
-    /// [`Robot::check_rest`].
+    /// [`Robot::check_rest`]. The model must be the URDF's own: every record names the robot by its URDF's
+    /// hash, so a model changed after loading (another gravity, rotor inertias from `Model::with_armature`, an
+    /// edited body) would run under the name of a robot it is not; it is refused, saying what differs.
     pub fn new(
         model: Model,
         urdf_text: impl Into<Arc<str>>,
@@ -192,6 +194,27 @@ impl Robot {
         rest: Vec<f64>,
     ) -> Result<Self, SimError> {
         let text: Arc<str> = urdf_text.into();
+        let parsed = Model::from_urdf_str(&text)
+            .map_err(|e| SimError::InvalidConfig(format!("robot: the URDF text given with the model does not load ({e})")))?;
+        if parsed != model {
+            let what = if parsed.gravity() != model.gravity() {
+                format!("its gravity is {:?}, the URDF's {:?}", model.gravity().as_slice(), parsed.gravity().as_slice())
+            } else if parsed.armature() != model.armature() {
+                format!("it has rotor inertias {:?}, which a URDF cannot state", model.armature())
+            } else {
+                "its joints, bodies or frames differ".to_string()
+            };
+            return Err(SimError::InvalidConfig(format!(
+                "robot '{}': the model is not its URDF's ({what}); every result names a robot by its URDF, so the \
+                 experiments take a model loaded from a URDF unchanged",
+                model.name()
+            )));
+        }
+        Robot::assemble(model, text, source, task_frame, task_offset, rest)
+    }
+
+    /// [`Robot::new`] for a model just loaded from `text`.
+    fn assemble(model: Model, text: Arc<str>, source: &str, task_frame: &str, task_offset: [f64; 3], rest: Vec<f64>) -> Result<Self, SimError> {
         let robot = Robot {
             name: model.name().to_string(),
             model,
@@ -219,7 +242,7 @@ impl Robot {
             "" => SimError::Dynamics(e),
             path => SimError::InvalidConfig(format!("robot URDF {path}: {e}")),
         })?;
-        Robot::new(model, text, source, task_frame, task_offset, rest)
+        Robot::assemble(model, text, source, task_frame, task_offset, rest)
     }
 
     /// A bundled robot by name (`sarcos`, `panda`, `iiwa`: [`BUNDLED_ROBOTS`]) with its task frame and

@@ -46,6 +46,20 @@ fn another_robot_than_the_configuration_describes_is_refused() {
 }
 
 #[test]
+fn a_model_that_is_not_its_urdfs_is_refused_as_the_robot() {
+    let panda = Robot::bundled("panda").unwrap();
+    let build = |model| Robot::new(model, panda.urdf_text(), "", &panda.task_frame, panda.task_offset, panda.rest.clone());
+    assert_eq!(build(panda.model.clone()).unwrap().urdf_sha256(), panda.urdf_sha256());
+    let geared = panda.model.clone().with_armature(&[0.1; 7]).unwrap();
+    let err = build(geared).unwrap_err().to_string();
+    assert!(err.contains("rotor inertias") && err.contains("not its URDF's"), "{err}");
+    let moon = panda.model.clone().with_gravity(nalgebra::Vector3::new(0.0, 0.0, -1.62));
+    assert!(build(moon).unwrap_err().to_string().contains("gravity"));
+    let other = Robot::default_arm().model;
+    assert!(build(other).unwrap_err().to_string().contains("joints, bodies or frames differ"));
+}
+
+#[test]
 fn a_urdf_with_another_hash_is_another_robot() {
     let dir = std::env::temp_dir().join(format!("taskspace-any-arm-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -158,6 +158,27 @@ int main() {
 #endif
         dyn.gravity({q.data(), q.size()}, {back.data(), back.size()});
         check(max_abs_diff(back, g) == 0.0, file + ": pointer + size views");
+
+        // a step with the caller's terms (the model's own: the same torque); a geared model's M
+        std::vector<double> own(n), given(n), terms_bias(n), jac_rows(6 * n);
+        std::array<double, 6> accel;
+        std::array<double, 3> x{placement[3], placement[7], placement[11]};
+        dyn.crba(q, mass);
+        dyn.bias_forces(q, v, terms_bias);
+        dyn.frame_jacobian(hand, q, jac_rows);
+        dyn.frame_bias_acceleration(hand, q, v, accel);
+        taskspace::Controller k(model, "khatib", taskspace::Task::position(frame), gains);
+        k.step({q, v, x_d, zero3, zero3, 0.002}, own);
+        k.step({q, v, x_d, zero3, zero3, 0.002},
+               taskspace::DynamicsTerms{mass, terms_bias, x, {jac_rows.data(), 3 * n}, {accel.data(), 3}}, given);
+        check(max_abs_diff(own, given) < 1e-9, file + ": the model's terms give the model's torque");
+        expect_error([&] { k.step({q, v, x_d, zero3, zero3, 0.002}, taskspace::DynamicsTerms{mass, terms_bias, x, jac_rows, {accel.data(), 3}}, given); },
+                     TASKSPACE_STATUS_DIMENSION_MISMATCH, "terms.jacobian has 42 elements, expected 21", file + ": terms size");
+        std::vector<double> armature(n, 0.1), geared_mass(n * n);
+        const taskspace::Model geared = model.with_armature(armature);
+        check(geared.armature() == armature && model.armature() == std::vector<double>(n, 0.0), file + ": armature read back");
+        taskspace::Dynamics(geared).crba(q, geared_mass);
+        check(std::abs(geared_mass[0] - mass[0] - 0.1) < 1e-12 && geared_mass[1] == mass[1], file + ": armature on M's diagonal");
     }
     std::printf("%d passed, %d failed\n", passed, failed);
     return failed == 0 ? 0 : 1;

@@ -287,6 +287,64 @@ typedef struct TaskspaceStepInput {
 } TaskspaceStepInput;
 
 /**
+ * The dynamics and task kinematics the caller already has for the measured state (from MuJoCo's `mj_fullM`,
+ * `qfrc_bias` and `mj_jacSite`, or a robot's own model), for [`taskspace_controller_step_with_terms`]: with them
+ * a law computes no dynamics or kinematics of its own model. Matrices are row-major (C order, as MuJoCo's);
+ * `x`, `jacobian`, `jdot_qdot` and `jdot` belong to the controller's task (its frame and point), in world axes:
+ * rows 0..3 the point's linear velocity, 3..6 (a pose) the angular velocity.
+ */
+typedef struct TaskspaceDynamicsTerms {
+  /**
+   * The joint-space inertia `M(q)`, n x n.
+   */
+  const double *mass_matrix;
+  /**
+   * Length of `mass_matrix` (n²).
+   */
+  size_t mass_matrix_len;
+  /**
+   * The bias forces `C(q, q̇) q̇ + g(q)` (MuJoCo's `qfrc_bias`), n.
+   */
+  const double *bias;
+  /**
+   * Length of `bias`.
+   */
+  size_t bias_len;
+  /**
+   * The task position: 3, or 7 for a pose (position, quaternion `[w, x, y, z]`).
+   */
+  const double *x;
+  /**
+   * Length of `x`.
+   */
+  size_t x_len;
+  /**
+   * The task Jacobian `J`, m x n.
+   */
+  const double *jacobian;
+  /**
+   * Length of `jacobian`.
+   */
+  size_t jacobian_len;
+  /**
+   * The task bias acceleration `J̇ q̇` (the point's classical acceleration at `q̈ = 0`), m.
+   */
+  const double *jdot_qdot;
+  /**
+   * Length of `jdot_qdot`.
+   */
+  size_t jdot_qdot_len;
+  /**
+   * `J̇` itself (m x n), or NULL: needed by law 3 (hsu) with the analytic `J̇†` only.
+   */
+  const double *jdot;
+  /**
+   * Length of `jdot`.
+   */
+  size_t jdot_len;
+} TaskspaceDynamicsTerms;
+
+/**
  * The sizes of a controller's buffers.
  */
 typedef struct TaskspaceDimensions {
@@ -408,6 +466,26 @@ enum TaskspaceStatus taskspace_controller_step(struct TaskspaceController *contr
                                                const struct TaskspaceStepInput *input,
                                                double *tau,
                                                size_t tau_len);
+
+/**
+ * As [`taskspace_controller_step`], with the caller's dynamics terms for this state instead of the controller's
+ * model (see [`TaskspaceDynamicsTerms`]). Every law but law 1 (vel-int) takes them; law 1 gives
+ * `TASKSPACE_STATUS_INVALID_ARGUMENT` (its feedforward is the inverse dynamics at its integrated posture `q_r`,
+ * which the terms at the measured `q` cannot give), and so does law 3 (hsu) with the analytic `J̇†` when
+ * `terms->jdot` is NULL. A buffer of the wrong length or with a NaN is named (`terms.bias`, ...). Allocates
+ * nothing; `tau` is written only on success.
+ *
+ * Thread-safety: one thread at a time per controller.
+ *
+ * # Safety
+ * As [`taskspace_controller_step`]; `terms` NULL or readable, its buffers NULL (only `jdot` may be) or readable
+ * for their lengths, none overlapping `tau`.
+ */
+enum TaskspaceStatus taskspace_controller_step_with_terms(struct TaskspaceController *controller,
+                                                          const struct TaskspaceStepInput *input,
+                                                          const struct TaskspaceDynamicsTerms *terms,
+                                                          double *tau,
+                                                          size_t tau_len);
 
 /**
  * Forgets all state of previous steps: the next step behaves like the first of a new controller.
@@ -800,6 +878,36 @@ enum TaskspaceStatus taskspace_model_joint_limits(const struct TaskspaceModel *m
                                                   size_t index,
                                                   double *lower,
                                                   double *upper);
+
+/**
+ * A new model, `model` with the rotor inertias `armature` (`len` = n, q order, each finite and >= 0; N m s²/rad,
+ * or kg for a prismatic joint): they add to `M`'s diagonal as MuJoCo's joint `armature` and Pinocchio's
+ * `model.armature` do, so controllers and dynamics workspaces made from the new model include them. On success
+ * `*out` owns the new model (free it with [`taskspace_model_free`]); `model` is unchanged. A wrong length gives
+ * `TASKSPACE_STATUS_DIMENSION_MISMATCH`, a negative or non-finite value `TASKSPACE_STATUS_INVALID_ARGUMENT`
+ * naming its joint.
+ *
+ * Thread-safety: safe, also concurrently on the same model.
+ *
+ * # Safety
+ * `model` is NULL or a live model; `armature` is NULL or `len` readable doubles; `out` is NULL or writable.
+ */
+enum TaskspaceStatus taskspace_model_with_armature(const struct TaskspaceModel *model,
+                                                   const double *armature,
+                                                   size_t len,
+                                                   struct TaskspaceModel **out);
+
+/**
+ * The rotor inertias (n, q order; zero for a model from a URDF) into `armature` (`len` = n).
+ *
+ * Thread-safety: safe, also concurrently on the same model.
+ *
+ * # Safety
+ * `model` is NULL or a live model; `armature` is NULL or `len` writable doubles.
+ */
+enum TaskspaceStatus taskspace_model_armature(const struct TaskspaceModel *model,
+                                              double *armature,
+                                              size_t len);
 
 /**
  * The number of frames (one per URDF link), into `*count`.

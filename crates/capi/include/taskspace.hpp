@@ -99,6 +99,18 @@ public:
         detail::check(taskspace_model_joint_limits(get(), i, &limits.first, &limits.second));
         return limits;
     }
+    /// A new model with the rotor inertias `armature` (n, q order, each finite and >= 0), added to M's diagonal.
+    Model with_armature(In armature) const {
+        TaskspaceModel *m = nullptr;
+        detail::check(taskspace_model_with_armature(get(), armature.data, armature.size, &m));
+        return Model(m);
+    }
+    /// The rotor inertias (n; zero for a model from a URDF).
+    std::vector<double> armature() const {
+        std::vector<double> a(nv());
+        detail::check(taskspace_model_armature(get(), a.data(), a.size()));
+        return a;
+    }
     /// The index of a frame (URDF link) for the Dynamics frame functions.
     std::size_t frame_index(const std::string &name) const {
         std::size_t index = 0;
@@ -228,6 +240,18 @@ struct StepInput {
     }
 };
 
+/// The caller's dynamics and task kinematics for the measured state (matrices row-major, as MuJoCo's
+/// mj_fullM output); `jdot` empty unless law 3 (hsu) uses the analytic J̇†.
+struct DynamicsTerms {
+    In mass_matrix, bias, x, jacobian, jdot_qdot;
+    In jdot{};
+    TaskspaceDynamicsTerms c() const noexcept {
+        return TaskspaceDynamicsTerms{mass_matrix.data, mass_matrix.size, bias.data,      bias.size,
+                                      x.data,           x.size,           jacobian.data,  jacobian.size,
+                                      jdot_qdot.data,   jdot_qdot.size,   jdot.data,      jdot.size};
+    }
+};
+
 /// One of the eight laws with its own copy of the model (one thread at a time).
 class Controller {
 public:
@@ -252,6 +276,13 @@ public:
     TaskspaceStatus try_step(const StepInput &input, Out tau) noexcept {
         TaskspaceStepInput in = input.c();
         return taskspace_controller_step(get(), &in, tau.data, tau.size);
+    }
+    /// A step with the caller's M, bias forces, x, J and J̇q̇ instead of the controller's model (not law 1).
+    void step(const StepInput &input, const DynamicsTerms &terms, Out tau) { detail::check(try_step(input, terms, tau)); }
+    TaskspaceStatus try_step(const StepInput &input, const DynamicsTerms &terms, Out tau) noexcept {
+        TaskspaceStepInput in = input.c();
+        TaskspaceDynamicsTerms t = terms.c();
+        return taskspace_controller_step_with_terms(get(), &in, &t, tau.data, tau.size);
     }
     void reset() { detail::check(taskspace_controller_reset(get())); }
     void reset_to(In q) { detail::check(taskspace_controller_reset_to(get(), q.data, q.size)); }

@@ -2,7 +2,7 @@
 
 use std::ffi::{c_char, CStr};
 
-use taskspace_controllers::{ControlError, Gains, Law, StepInput, StepReport, Task, TaskController};
+use taskspace_controllers::{ControlError, DynamicsTerms, Gains, Law, StepInput, StepReport, Task, TaskController};
 
 use crate::gains::{copy_into, from_c, view, TaskspaceGains};
 use crate::model::TaskspaceModel;
@@ -64,6 +64,40 @@ pub struct TaskspaceStepInput {
     pub feedback_xdot: *const f64,
     /// Length of `feedback_xdot`.
     pub feedback_xdot_len: usize,
+}
+
+/// The dynamics and task kinematics the caller already has for the measured state (from MuJoCo's `mj_fullM`,
+/// `qfrc_bias` and `mj_jacSite`, or a robot's own model), for [`taskspace_controller_step_with_terms`]: with them
+/// a law computes no dynamics or kinematics of its own model. Matrices are row-major (C order, as MuJoCo's);
+/// `x`, `jacobian`, `jdot_qdot` and `jdot` belong to the controller's task (its frame and point), in world axes:
+/// rows 0..3 the point's linear velocity, 3..6 (a pose) the angular velocity.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct TaskspaceDynamicsTerms {
+    /// The joint-space inertia `M(q)`, n x n.
+    pub mass_matrix: *const f64,
+    /// Length of `mass_matrix` (n²).
+    pub mass_matrix_len: usize,
+    /// The bias forces `C(q, q̇) q̇ + g(q)` (MuJoCo's `qfrc_bias`), n.
+    pub bias: *const f64,
+    /// Length of `bias`.
+    pub bias_len: usize,
+    /// The task position: 3, or 7 for a pose (position, quaternion `[w, x, y, z]`).
+    pub x: *const f64,
+    /// Length of `x`.
+    pub x_len: usize,
+    /// The task Jacobian `J`, m x n.
+    pub jacobian: *const f64,
+    /// Length of `jacobian`.
+    pub jacobian_len: usize,
+    /// The task bias acceleration `J̇ q̇` (the point's classical acceleration at `q̈ = 0`), m.
+    pub jdot_qdot: *const f64,
+    /// Length of `jdot_qdot`.
+    pub jdot_qdot_len: usize,
+    /// `J̇` itself (m x n), or NULL: needed by law 3 (hsu) with the analytic `J̇†` only.
+    pub jdot: *const f64,
+    /// Length of `jdot`.
+    pub jdot_len: usize,
 }
 
 /// What the regularisation did in the last step, and the posture cost (the Rust `StepReport`).
@@ -303,6 +337,52 @@ pub unsafe extern "C" fn taskspace_controller_step(
         let tau = unsafe { output("tau", tau, tau_len) }?;
         c.inner.step(&step, tau).map_err(|e| Failure::from(in_step_input(e)))
     })
+}
+
+/// As [`taskspace_controller_step`], with the caller's dynamics terms for this state instead of the controller's
+/// model (see [`TaskspaceDynamicsTerms`]). Every law but law 1 (vel-int) takes them; law 1 gives
+/// `TASKSPACE_STATUS_INVALID_ARGUMENT` (its feedforward is the inverse dynamics at its integrated posture `q_r`,
+/// which the terms at the measured `q` cannot give), and so does law 3 (hsu) with the analytic `J̇†` when
+/// `terms->jdot` is NULL. A buffer of the wrong length or with a NaN is named (`terms.bias`, ...). Allocates
+/// nothing; `tau` is written only on success.
+///
+/// Thread-safety: one thread at a time per controller.
+///
+/// # Safety
+/// As [`taskspace_controller_step`]; `terms` NULL or readable, its buffers NULL (only `jdot` may be) or readable
+/// for their lengths, none overlapping `tau`.
+#[no_mangle]
+pub unsafe extern "C" fn taskspace_controller_step_with_terms(
+    controller: *mut TaskspaceController,
+    input: *const TaskspaceStepInput,
+    terms: *const TaskspaceDynamicsTerms,
+    tau: *mut f64,
+    tau_len: usize,
+) -> TaskspaceStatus {
+    with_controller("taskspace_controller_step_with_terms", controller, |c| {
+        let i = unsafe { handle("input", input) }?;
+        let t = unsafe { handle("terms", terms) }?;
+        let step = unsafe { step_input(i) }?.with_terms(unsafe { dynamics_terms(t) }?);
+        let tau = unsafe { output("tau", tau, tau_len) }?;
+        c.inner.step(&step, tau).map_err(|e| Failure::from(in_step_input(e)))
+    })
+}
+
+/// The Rust terms from the C ones (the field names are the same: `terms.bias` names `terms->bias`).
+///
+/// # Safety
+/// The buffers of `t` are NULL or readable for their lengths.
+unsafe fn dynamics_terms(t: &TaskspaceDynamicsTerms) -> Result<DynamicsTerms<'_>, Failure> {
+    unsafe {
+        Ok(DynamicsTerms {
+            mass_matrix: input("terms.mass_matrix", t.mass_matrix, t.mass_matrix_len)?,
+            bias: input("terms.bias", t.bias, t.bias_len)?,
+            x: input("terms.x", t.x, t.x_len)?,
+            jacobian: input("terms.jacobian", t.jacobian, t.jacobian_len)?,
+            jdot_qdot: input("terms.jdot_qdot", t.jdot_qdot, t.jdot_qdot_len)?,
+            jdot: if t.jdot.is_null() { None } else { Some(input("terms.jdot", t.jdot, t.jdot_len)?) },
+        })
+    }
 }
 
 /// The error of a step with the argument named as the C caller knows it: the field of `TaskspaceStepInput`

@@ -4,7 +4,7 @@ use std::ffi::{c_char, CString};
 
 use taskspace_dynamics::{FrameId, Model};
 
-use crate::status::{guard, handle, string, write_out, Failure, TaskspaceStatus};
+use crate::status::{guard, handle, input, output, string, write_out, Failure, TaskspaceStatus};
 
 /// A robot model loaded from a URDF (fixed base, revolute and prismatic joints; fixed joints merged). Opaque;
 /// made by [`taskspace_model_from_urdf_file`] or [`taskspace_model_from_urdf_string`], freed by
@@ -146,6 +146,57 @@ pub unsafe extern "C" fn taskspace_model_joint_limits(
         }
         unsafe { write_out("lower", lower, joint.limits.lower) }?;
         unsafe { write_out("upper", upper, joint.limits.upper) }
+    })
+}
+
+/// A new model, `model` with the rotor inertias `armature` (`len` = n, q order, each finite and >= 0; N m s²/rad,
+/// or kg for a prismatic joint): they add to `M`'s diagonal as MuJoCo's joint `armature` and Pinocchio's
+/// `model.armature` do, so controllers and dynamics workspaces made from the new model include them. On success
+/// `*out` owns the new model (free it with [`taskspace_model_free`]); `model` is unchanged. A wrong length gives
+/// `TASKSPACE_STATUS_DIMENSION_MISMATCH`, a negative or non-finite value `TASKSPACE_STATUS_INVALID_ARGUMENT`
+/// naming its joint.
+///
+/// Thread-safety: safe, also concurrently on the same model.
+///
+/// # Safety
+/// `model` is NULL or a live model; `armature` is NULL or `len` readable doubles; `out` is NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn taskspace_model_with_armature(
+    model: *const TaskspaceModel,
+    armature: *const f64,
+    len: usize,
+    out: *mut *mut TaskspaceModel,
+) -> TaskspaceStatus {
+    guard("taskspace_model_with_armature", || {
+        let model = unsafe { handle("model", model) }?;
+        // the model checks the length and the values (and names the joint)
+        let armature = unsafe { input("armature", armature, len) }?;
+        if out.is_null() {
+            return Err(crate::status::null("out"));
+        }
+        let geared = model.model.clone().with_armature(armature)?;
+        unsafe { write_out("out", out, Box::into_raw(Box::new(TaskspaceModel::new(geared)))) }
+    })
+}
+
+/// The rotor inertias (n, q order; zero for a model from a URDF) into `armature` (`len` = n).
+///
+/// Thread-safety: safe, also concurrently on the same model.
+///
+/// # Safety
+/// `model` is NULL or a live model; `armature` is NULL or `len` writable doubles.
+#[no_mangle]
+pub unsafe extern "C" fn taskspace_model_armature(model: *const TaskspaceModel, armature: *mut f64, len: usize) -> TaskspaceStatus {
+    guard("taskspace_model_armature", || {
+        let model = unsafe { handle("model", model) }?;
+        let out = unsafe { output("armature", armature, len) }?;
+        if len != model.model.nv() {
+            return Err(Failure::from(taskspace_dynamics::Error::DimensionMismatch { what: "armature", expected: model.model.nv(), got: len }));
+        }
+        for (o, joint) in out.iter_mut().zip(model.model.joints()) {
+            *o = joint.armature;
+        }
+        Ok(())
     })
 }
 

@@ -71,6 +71,11 @@ fn c_api_steps_retuning_and_dynamics_allocate_nothing() {
         let (x_d, xdot_d, xddot_d, x, xdot) = ([0.42, 0.43, 0.03], [0.05, 0.0, -0.02], [0.1, 0.0, 0.3], [0.41, 0.44, 0.02], [0.0; 3]);
         let mut tau = [0.0; 7];
         let mut out = [0.0; 49];
+        // the default arm's own M and 3-row J at q, computed before counting
+        let mut terms_mass = [0.0; 49];
+        let mut terms_jacobian = [0.0; 42];
+        assert_eq!(taskspace_crba(dynamics, q.as_ptr(), 7, terms_mass.as_mut_ptr(), 49), OK);
+        assert_eq!(taskspace_frame_jacobian(dynamics, frame, TASKSPACE_JACOBIAN_WORLD_ALIGNED, q.as_ptr(), 7, terms_jacobian.as_mut_ptr(), 42), OK);
         for k in 0..8 {
             let mut law = ptr::null();
             assert_eq!(taskspace_law_name(k, &mut law), OK);
@@ -98,6 +103,26 @@ fn c_api_steps_retuning_and_dynamics_allocate_nothing() {
                 let (status, allocations) = counted(|| taskspace_controller_step(c, &input, tau.as_mut_ptr(), 7));
                 assert_eq!(status, OK, "law {k} step {i}");
                 assert_eq!(allocations, 0, "law {k}: step {i} allocated {allocations} times");
+                if k > 0 {
+                    // the caller's terms (law 1 refuses them): any finite M, bias, J and J̇q̇ of the right sizes
+                    let terms = TaskspaceDynamicsTerms {
+                        mass_matrix: terms_mass.as_ptr(),
+                        mass_matrix_len: 49,
+                        bias: v.as_ptr(),
+                        bias_len: 7,
+                        x: x.as_ptr(),
+                        x_len: 3,
+                        jacobian: terms_jacobian.as_ptr(),
+                        jacobian_len: 21,
+                        jdot_qdot: xdot_d.as_ptr(),
+                        jdot_qdot_len: 3,
+                        jdot: terms_jacobian.as_ptr(),
+                        jdot_len: 21,
+                    };
+                    let (status, allocations) = counted(|| taskspace_controller_step_with_terms(c, &input, &terms, tau.as_mut_ptr(), 7));
+                    assert_eq!(status, OK, "law {k} step {i} with terms");
+                    assert_eq!(allocations, 0, "law {k}: step {i} with terms allocated {allocations} times");
+                }
                 let (statuses, allocations) = counted(|| {
                     [
                         taskspace_controller_set_gains(c, if i % 2 == 0 { &stiffer } else { &defaults }),

@@ -215,3 +215,141 @@ fn gains_for_another_robot_are_the_rust_ones_in_the_callers_storage() {
         taskspace_model_free(m);
     }
 }
+
+/// The row-major terms of `model` for a position task on `frame` at `(q, v)`: M, nle, x, J (3 x n), J̇q̇.
+fn position_terms(model: &Model, frame: &str, q: &[f64], v: &[f64]) -> [Vec<f64>; 5] {
+    let mut data = Data::new(model);
+    let id = model.frame_id(frame).unwrap();
+    let mass = taskspace_dynamics::crba(model, &mut data, q).unwrap().transpose().as_slice().to_vec();
+    let bias = taskspace_dynamics::nle(model, &mut data, q, v).unwrap().as_slice().to_vec();
+    let x = taskspace_dynamics::frame_placement(model, &mut data, q, id).unwrap().trans.as_slice().to_vec();
+    let j = taskspace_dynamics::frame_jacobian(model, &mut data, q, id, ReferenceFrame::LocalWorldAligned).unwrap();
+    let jac = j.rows(0, 3).transpose().as_slice().to_vec();
+    let jdot_v = taskspace_dynamics::frame_classical_acceleration(model, &mut data, q, v, id).unwrap().lin.as_slice().to_vec();
+    [mass, bias, x, jac, jdot_v]
+}
+
+fn c_terms(t: &[Vec<f64>; 5], jdot: Option<&[f64]>) -> TaskspaceDynamicsTerms {
+    TaskspaceDynamicsTerms {
+        mass_matrix: t[0].as_ptr(),
+        mass_matrix_len: t[0].len(),
+        bias: t[1].as_ptr(),
+        bias_len: t[1].len(),
+        x: t[2].as_ptr(),
+        x_len: t[2].len(),
+        jacobian: t[3].as_ptr(),
+        jacobian_len: t[3].len(),
+        jdot_qdot: t[4].as_ptr(),
+        jdot_qdot_len: t[4].len(),
+        jdot: jdot.map_or(ptr::null(), |j| j.as_ptr()),
+        jdot_len: jdot.map_or(0, |j| j.len()),
+    }
+}
+
+/// `taskspace_controller_step_with_terms` is the Rust step with those terms: the model's own terms give the
+/// model's torques (every law that takes them), other terms other torques; law 1 and a missing J̇ for law 3's
+/// analytic J̇† are refused with a message, and `tau` is then untouched.
+#[test]
+fn a_step_with_the_callers_terms_is_the_rust_one() {
+    for (file, frame, rest) in models() {
+        let model = Model::from_urdf_file(path(file)).unwrap();
+        let (c_path, c_frame) = (CString::new(path(file)).unwrap(), CString::new(frame).unwrap());
+        let gains = Gains { q_rest: rest.clone(), hsu_pinv_rate: taskspace_controllers::PinvRate::Numerical, ..Gains::default() };
+        let gains_json = CString::new(serde_json::to_string(&gains).unwrap()).unwrap();
+        let c_task = TaskspaceTask { kind: TASKSPACE_TASK_POSITION, frame: c_frame.as_ptr(), offset: [0.0; 3] };
+        let mut m = ptr::null_mut();
+        unsafe { assert_eq!(taskspace_model_from_urdf_file(c_path.as_ptr(), &mut m), OK) };
+        let (x_d, xdot_d, xddot_d) = (vec![0.4, 0.3, 0.3], vec![0.05; 3], vec![0.1; 3]);
+        for law in Law::all() {
+            let name = CString::new(law.short_name()).unwrap();
+            let mut c = ptr::null_mut();
+            unsafe { assert_eq!(taskspace_controller_new(m, name.as_ptr(), &c_task, gains_json.as_ptr(), &mut c), OK) };
+            let mut own = law.build(model.clone(), Task::Position { frame: frame.into(), offset: [0.0; 3] }, gains.clone()).unwrap();
+            for k in 0..4 {
+                let q: Vec<f64> = rest.iter().enumerate().map(|(i, r)| r + 0.05 * ((i + k) as f64).sin()).collect();
+                let v: Vec<f64> = (0..7).map(|i| 0.3 * ((i * k) as f64).cos()).collect();
+                let terms = position_terms(&model, frame, &q, &v);
+                let mut tau = vec![1.5; 7];
+                let status = unsafe { taskspace_controller_step_with_terms(c, &input(&q, &v, &x_d, &xdot_d, &xddot_d, None), &c_terms(&terms, None), tau.as_mut_ptr(), 7) };
+                if law == Law::VelInt {
+                    assert_eq!(status, TaskspaceStatus::InvalidArgument);
+                    let message = unsafe { std::ffi::CStr::from_ptr(taskspace_last_error()) }.to_str().unwrap().to_owned();
+                    assert!(message.starts_with("taskspace_controller_step_with_terms: ") && message.contains("q_r"), "{message}");
+                    assert_eq!(tau, vec![1.5; 7], "a refused step wrote tau");
+                    continue;
+                }
+                assert_eq!(status, OK, "{file} {law} step {k}");
+                let mut expected = vec![0.0; 7];
+                own.step(&StepInput::new(&q, &v, &x_d, &xdot_d, &xddot_d, 0.002), &mut expected).unwrap();
+                let scale = 1.0 + expected.iter().fold(0.0f64, |a, t| a.max(t.abs()));
+                let err = tau.iter().zip(&expected).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+                assert!(err <= 1e-10 * scale, "{file} {law} step {k}: {tau:?} vs {expected:?}");
+            }
+            unsafe { taskspace_controller_free(c) };
+        }
+        // law 3 with the analytic J̇† needs J̇; a short or NaN buffer is named; NULL terms are refused
+        let (q, v) = (rest.clone(), vec![0.1; 7]);
+        let terms = position_terms(&model, frame, &q, &v);
+        let name = CString::new("hsu").unwrap();
+        let mut c = ptr::null_mut();
+        unsafe { assert_eq!(taskspace_controller_new(m, name.as_ptr(), &c_task, ptr::null(), &mut c), OK) };
+        let i = input(&q, &v, &x_d, &xdot_d, &xddot_d, None);
+        let mut tau = vec![0.0; 7];
+        let message = || unsafe { std::ffi::CStr::from_ptr(taskspace_last_error()) }.to_str().unwrap().to_owned();
+        unsafe {
+            assert_eq!(taskspace_controller_step_with_terms(c, &i, &c_terms(&terms, None), tau.as_mut_ptr(), 7), TaskspaceStatus::InvalidArgument);
+            assert!(message().contains("terms.jdot"), "{}", message());
+            let short = TaskspaceDynamicsTerms { bias_len: 6, ..c_terms(&terms, None) };
+            assert_eq!(taskspace_controller_step_with_terms(c, &i, &short, tau.as_mut_ptr(), 7), TaskspaceStatus::DimensionMismatch);
+            assert!(message().contains("terms.bias has 6 elements, expected 7"), "{}", message());
+            let mut nan = terms.clone();
+            nan[0][10] = f64::NAN;
+            assert_eq!(taskspace_controller_step_with_terms(c, &i, &c_terms(&nan, None), tau.as_mut_ptr(), 7), TaskspaceStatus::NonFinite);
+            assert!(message().contains("terms.mass_matrix[10]"), "{}", message());
+            assert_eq!(taskspace_controller_step_with_terms(c, &i, ptr::null(), tau.as_mut_ptr(), 7), TaskspaceStatus::NullPointer);
+            assert!(message().contains("terms is NULL"), "{}", message());
+            let null_bias = TaskspaceDynamicsTerms { bias: ptr::null(), ..c_terms(&terms, None) };
+            assert_eq!(taskspace_controller_step_with_terms(c, &i, &null_bias, tau.as_mut_ptr(), 7), TaskspaceStatus::NullPointer);
+            assert!(message().contains("terms.bias is NULL"), "{}", message());
+            taskspace_controller_free(c);
+            taskspace_model_free(m);
+        }
+    }
+}
+
+/// `taskspace_model_with_armature` is `Model::with_armature`: a new model whose dynamics and controllers include
+/// the rotors, the old one unchanged; bad values are named.
+#[test]
+fn armature_through_the_c_api_is_the_rust_models() {
+    let (file, _, rest) = models()[0].clone();
+    let armature = [0.3, 0.25, 0.2, 0.15, 0.1, 0.05, 0.02];
+    let geared = Model::from_urdf_file(path(file)).unwrap().with_armature(&armature).unwrap();
+    let c_path = CString::new(path(file)).unwrap();
+    let (mut m, mut g, mut d) = (ptr::null_mut(), ptr::null_mut(), ptr::null_mut());
+    let mut out = vec![1.0; 7];
+    let mut mass = vec![0.0; 49];
+    let message = || unsafe { std::ffi::CStr::from_ptr(taskspace_last_error()) }.to_str().unwrap().to_owned();
+    unsafe {
+        assert_eq!(taskspace_model_from_urdf_file(c_path.as_ptr(), &mut m), OK);
+        assert_eq!(taskspace_model_armature(m, out.as_mut_ptr(), 7), OK);
+        assert_eq!(out, vec![0.0; 7]);
+        assert_eq!(taskspace_model_with_armature(m, armature.as_ptr(), 7, &mut g), OK);
+        assert_eq!(taskspace_model_armature(g, out.as_mut_ptr(), 7), OK);
+        assert_eq!(out, armature);
+        assert_eq!(taskspace_dynamics_new(g, &mut d), OK);
+        assert_eq!(taskspace_crba(d, rest.as_ptr(), 7, mass.as_mut_ptr(), 49), OK);
+        assert_eq!(mass, geared.mass_matrix(&rest).unwrap().as_slice());
+        let mut bad = armature;
+        bad[4] = -0.1;
+        let mut untouched = ptr::null_mut();
+        assert_eq!(taskspace_model_with_armature(m, bad.as_ptr(), 7, &mut untouched), TaskspaceStatus::InvalidArgument);
+        assert!(message().contains(&geared.joints()[4].name) && message().contains("-0.1"), "{}", message());
+        assert!(untouched.is_null());
+        assert_eq!(taskspace_model_with_armature(m, armature.as_ptr(), 6, &mut untouched), TaskspaceStatus::DimensionMismatch);
+        assert!(message().contains("armature has 6 elements, expected 7"), "{}", message());
+        assert_eq!(taskspace_model_armature(m, out.as_mut_ptr(), 6), TaskspaceStatus::DimensionMismatch);
+        taskspace_dynamics_free(d);
+        taskspace_model_free(g);
+        taskspace_model_free(m);
+    }
+}

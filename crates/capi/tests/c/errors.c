@@ -164,6 +164,64 @@ int main(int argc, char **argv) {
            "controller is NULL");
     expect("step again", taskspace_controller_step(ctrl, &in, tau, 7), TASKSPACE_STATUS_OK, NULL);
 
+    /* a step with the caller's terms: the model's own M, bias, x, J and J̇q̇ give the model's torque */
+    double bias[7], jac_rows[42], accel[6], x[3], own_tau[7], terms_tau[7];
+    expect("crba for terms", taskspace_crba(dyn, q, 7, mass, 49), TASKSPACE_STATUS_OK, NULL);
+    expect("bias for terms", taskspace_bias_forces(dyn, q, 7, qdot, 7, bias, 7), TASKSPACE_STATUS_OK, NULL);
+    expect("jacobian for terms", taskspace_frame_jacobian(dyn, frame, TASKSPACE_JACOBIAN_WORLD_ALIGNED, q, 7, jac_rows, 42),
+           TASKSPACE_STATUS_OK, NULL);
+    expect("bias acceleration", taskspace_frame_bias_acceleration(dyn, frame, q, 7, qdot, 7, accel, 6), TASKSPACE_STATUS_OK,
+           NULL);
+    expect("placement for terms", taskspace_frame_placement(dyn, frame, q, 7, placement, 16), TASKSPACE_STATUS_OK, NULL);
+    x[0] = placement[3], x[1] = placement[7], x[2] = placement[11];
+    /* rows 0..3 of the 6 x 7 row-major Jacobian are the position task's J; accel[0..3] its J̇q̇ */
+    TaskspaceDynamicsTerms terms = {mass, 49, bias, 7, x, 3, jac_rows, 21, accel, 3, NULL, 0};
+    expect("reset", taskspace_controller_reset(ctrl), TASKSPACE_STATUS_OK, NULL);
+    expect("own step", taskspace_controller_step(ctrl, &in, own_tau, 7), TASKSPACE_STATUS_OK, NULL);
+    expect("reset", taskspace_controller_reset(ctrl), TASKSPACE_STATUS_OK, NULL);
+    expect("terms step", taskspace_controller_step_with_terms(ctrl, &in, &terms, terms_tau, 7), TASKSPACE_STATUS_OK, NULL);
+    same = 1;
+    for (int i = 0; i < 7; i++) same = same && fabs(own_tau[i] - terms_tau[i]) <= 1e-9 * (1.0 + fabs(own_tau[i]));
+    check("the model's terms give the model's torque", same);
+    memcpy(last_good, terms_tau, sizeof last_good);
+    expect("NULL terms", taskspace_controller_step_with_terms(ctrl, &in, NULL, terms_tau, 7), TASKSPACE_STATUS_NULL_POINTER,
+           "terms is NULL");
+    terms.jacobian_len = 42;
+    expect("terms.jacobian length", taskspace_controller_step_with_terms(ctrl, &in, &terms, terms_tau, 7),
+           TASKSPACE_STATUS_DIMENSION_MISMATCH, "taskspace_controller_step_with_terms: terms.jacobian has 42 elements, expected 21");
+    terms.jacobian_len = 21;
+    bias[5] = NAN;
+    expect("NaN terms.bias", taskspace_controller_step_with_terms(ctrl, &in, &terms, terms_tau, 7), TASKSPACE_STATUS_NON_FINITE,
+           "terms.bias[5]");
+    check("tau untouched after bad terms", memcmp(terms_tau, last_good, sizeof last_good) == 0);
+    TaskspaceController *vel_int = NULL;
+    expect("law 1", taskspace_controller_new(model, "vel-int", &task, NULL, &vel_int), TASKSPACE_STATUS_OK, NULL);
+    bias[5] = 0.0;
+    expect("law 1 refuses terms", taskspace_controller_step_with_terms(vel_int, &in, &terms, terms_tau, 7),
+           TASKSPACE_STATUS_INVALID_ARGUMENT, "q_r");
+    taskspace_controller_free(vel_int);
+
+    /* rotor inertia: a new model, its M with the armature on the diagonal */
+    double armature[7] = {0.3, 0.25, 0.2, 0.15, 0.1, 0.05, 0.02}, geared_mass[49];
+    TaskspaceModel *geared = NULL;
+    TaskspaceDynamics *geared_dyn = NULL;
+    armature[2] = -1.0;
+    expect("negative armature", taskspace_model_with_armature(model, armature, 7, &geared), TASKSPACE_STATUS_INVALID_ARGUMENT,
+           "armature -1");
+    armature[2] = 0.2;
+    expect("armature length", taskspace_model_with_armature(model, armature, 6, &geared),
+           TASKSPACE_STATUS_DIMENSION_MISMATCH, "armature has 6 elements, expected 7");
+    check("no model after failures", geared == NULL);
+    expect("with armature", taskspace_model_with_armature(model, armature, 7, &geared), TASKSPACE_STATUS_OK, NULL);
+    expect("geared dynamics", taskspace_dynamics_new(geared, &geared_dyn), TASKSPACE_STATUS_OK, NULL);
+    expect("geared crba", taskspace_crba(geared_dyn, q, 7, geared_mass, 49), TASKSPACE_STATUS_OK, NULL);
+    same = 1;
+    for (int r = 0; r < 7; r++)
+        for (int c = 0; c < 7; c++) same = same && geared_mass[7 * r + c] == mass[7 * r + c] + (r == c ? armature[r] : 0.0);
+    check("armature on M's diagonal", same);
+    taskspace_dynamics_free(geared_dyn);
+    taskspace_model_free(geared);
+
     /* retuning in place: gains struct, JSON, task */
     TaskspaceGains gains;
     expect("gains default", taskspace_gains_default(&gains), TASKSPACE_STATUS_OK, NULL);

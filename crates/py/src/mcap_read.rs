@@ -3,7 +3,8 @@
 //! Every JSON channel becomes a table of columns, one row per message: a number becomes an (N,) array, an
 //! array of k numbers an (N, k) array, a nested object's fields `parent.child` columns, and a string a list
 //! of N strings. Messages on `/tf` (`foxglove.FrameTransform`, one per link per instant) are grouped by
-//! `child_frame_id` instead, one table per frame. Metadata records come back as dicts of strings.
+//! `child_frame_id` instead, one table per frame. Messages of `foxglove.SceneUpdate` channels (`/scene/*`: the
+//! 3-D scene's geometry, not time series) are skipped. Metadata records come back as dicts of strings.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -132,6 +133,9 @@ fn read(path: &std::path::Path, bytes: &[u8]) -> Result<Log, String> {
     for (k, message) in stream.enumerate() {
         let message = message.map_err(|e| format!("{}: message {k}: {e}", path.display()))?;
         let topic = &message.channel.topic;
+        if message.channel.schema.as_ref().is_some_and(|s| s.name == "foxglove.SceneUpdate") {
+            continue;
+        }
         if message.channel.message_encoding != "json" {
             return Err(format!(
                 "{}: channel '{topic}' has message encoding '{}'; only JSON channels (as taskspace writes) can be read",

@@ -27,6 +27,9 @@ def test_the_official_reader_reads_every_channel(tmp_path):
             "/task": "taskspace.TaskState",
             "/torque": "taskspace.Torque",
             "/tf": "foxglove.FrameTransform",
+            "/scene/robot": "foxglove.SceneUpdate",
+            "/scene/skeleton": "foxglove.SceneUpdate",
+            "/scene/task": "foxglove.SceneUpdate",
         }
         counts = {topic: 0 for topic in channels}
         last_task = None

@@ -13,6 +13,7 @@ use crate::condition::{Condition, ControllerModel, Engine};
 use crate::contact::ContactMetrics;
 use crate::error::SimError;
 use crate::limits::LimitMetrics;
+use crate::scene::ObstacleScene;
 use crate::mcap_log::{LogSample, McapLog};
 use crate::metrics::{Metrics, TimeSeries};
 use crate::model_error::perturb_model;
@@ -157,7 +158,15 @@ pub(crate) fn run_with_controller_model(
         Some(path) => {
             let mut meta = BTreeMap::new();
             meta.insert("config".to_string(), serde_json::to_string(config).unwrap_or_default());
-            Some(McapLog::create(path, &robot.model, &meta)?)
+            let obstacle = match &config.condition.obstacle {
+                Some(o) => Some(ObstacleScene {
+                    obstacle: o.clone(),
+                    rest_point: robot.rest_task_position()?.into(),
+                    axes: config.trajectory.scene_frame(),
+                }),
+                None => None,
+            };
+            Some(McapLog::create(path, robot, obstacle, &meta)?)
         }
         None => None,
     };

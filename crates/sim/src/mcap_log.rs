@@ -6,8 +6,16 @@
 //! - `/torque` (`taskspace.Torque`): `t`, `commanded[]`, `applied[]` (the torque the actuators deliver);
 //! - `/hydraulic` (`taskspace.Hydraulic`), with the hydraulic actuator only: `t`, `pressure_a[]`,
 //!   `pressure_b[]` (Pa), `spool[]` (1 = fully open towards A);
-//! - `/tf` (`foxglove.FrameTransform`): one message per link, its world placement relative to the root link,
-//!   so the arm shows in Foxglove's 3-D panel (at most 100 Hz).
+//! - `/tf` (`foxglove.FrameTransform`): one message per link, its world placement relative to the root link
+//!   (at most 100 Hz);
+//! - `/scene/robot`, `/scene/skeleton`, `/scene/task` (`foxglove.SceneUpdate`): the links' URDF visuals (meshes
+//!   by reference), capsules between the joints for an arm whose meshes do not load, the desired and actual
+//!   task-point paths and the contact scenario's obstacle ([`crate::scene`]), so the 3-D panel shows the arm,
+//!   its paths and what it touches. `docs/foxglove-layout.json` opens that panel beside the error and torque
+//!   plots.
+//!
+//! The `foxglove.*` channels carry Foxglove's published JSON schemas (`schemas/foxglove/`), against which the
+//! Python tests validate every message.
 //!
 //! Every numeric field is plottable by path in Foxglove (`/joint_state.q[3]`, `/task.error_norm`). The writer
 //! finishes the file (summary and footer) when [`McapLog::finish`] is called and also when it is dropped, so a
@@ -20,9 +28,11 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use serde_json::json;
-use taskspace_dynamics::{Model, Transform};
+use taskspace_dynamics::Transform;
 
 use crate::error::SimError;
+use crate::robot::Robot;
+use crate::scene::{quaternion, time, ObstacleScene, RobotScene, TaskScene};
 
 /// One logged instant.
 #[derive(Clone, Copy, Debug)]
@@ -50,6 +60,9 @@ struct Channels {
     task: u16,
     torque: u16,
     tf: u16,
+    scene_robot: u16,
+    scene_skeleton: u16,
+    scene_task: u16,
     /// Added at the first sample with hydraulic signals.
     hydraulic: Option<u16>,
 }
@@ -63,23 +76,39 @@ pub struct McapLog {
     joint_names: Vec<String>,
     root_frame: String,
     last_tf_time: f64,
+    /// The robot's scene, written at the first sample (then `None`).
+    robot_scene: Option<RobotScene>,
+    task_scene: TaskScene,
+    /// The time of the last sample, and whether the last path points have been written.
+    last_time: f64,
+    scene_finished: bool,
 }
 
 const JOINT_STATE_SCHEMA: &str = r#"{"type":"object","title":"taskspace.JointState","properties":{"t":{"type":"number","description":"time (s)"},"name":{"type":"array","items":{"type":"string"}},"q":{"type":"array","items":{"type":"number"},"description":"joint positions (rad)"},"v":{"type":"array","items":{"type":"number"},"description":"joint velocities (rad/s)"}}}"#;
 const TASK_SCHEMA: &str = r#"{"type":"object","title":"taskspace.TaskState","properties":{"t":{"type":"number"},"x_d":{"type":"array","items":{"type":"number"},"description":"desired position (m)"},"x":{"type":"array","items":{"type":"number"},"description":"actual position (m)"},"e":{"type":"array","items":{"type":"number"},"description":"x_d - x (m)"},"error_norm":{"type":"number","description":"|x_d - x| (m)"}}}"#;
 const TORQUE_SCHEMA: &str = r#"{"type":"object","title":"taskspace.Torque","properties":{"t":{"type":"number"},"commanded":{"type":"array","items":{"type":"number"},"description":"controller output (N m)"},"applied":{"type":"array","items":{"type":"number"},"description":"delivered by the valves (N m)"}}}"#;
 const HYDRAULIC_SCHEMA: &str = r#"{"type":"object","title":"taskspace.Hydraulic","properties":{"t":{"type":"number"},"pressure_a":{"type":"array","items":{"type":"number"},"description":"chamber A pressure (Pa)"},"pressure_b":{"type":"array","items":{"type":"number"},"description":"chamber B pressure (Pa)"},"spool":{"type":"array","items":{"type":"number"},"description":"spool position (1 = fully open towards A)"}}}"#;
-const FRAME_TRANSFORM_SCHEMA: &str = r#"{"title":"foxglove.FrameTransform","type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}}},"parent_frame_id":{"type":"string"},"child_frame_id":{"type":"string"},"translation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"rotation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}"#;
+/// Foxglove's published schemas (see `schemas/foxglove/README.md`).
+const FRAME_TRANSFORM_SCHEMA: &str = include_str!("../schemas/foxglove/FrameTransform.json");
+const SCENE_UPDATE_SCHEMA: &str = include_str!("../schemas/foxglove/SceneUpdate.json");
 
 fn io_error(path: &Path, e: impl std::fmt::Display) -> SimError {
     SimError::Io { path: path.display().to_string(), reason: e.to_string() }
 }
 
 impl McapLog {
-    /// Creates the file at `path` and its channels for `model`; `metadata` (the run's configuration, say) is
-    /// stored as an MCAP metadata record named `taskspace.run`.
-    pub fn create(path: impl AsRef<Path>, model: &Model, metadata: &BTreeMap<String, String>) -> Result<Self, SimError> {
+    /// Creates the file at `path` and its channels for `robot` (with `obstacle`, the contact scenario's, in the
+    /// scene); `metadata` (the run's configuration, say) is stored as an MCAP metadata record named
+    /// `taskspace.run`.
+    pub fn create(
+        path: impl AsRef<Path>,
+        robot: &Robot,
+        obstacle: Option<ObstacleScene>,
+        metadata: &BTreeMap<String, String>,
+    ) -> Result<Self, SimError> {
         let path = path.as_ref().to_path_buf();
+        let model = &robot.model;
+        let robot_scene = RobotScene::new(robot)?;
         let file = File::create(&path).map_err(|e| io_error(&path, e))?;
         let mut writer = mcap::WriteOptions::new()
             .compression(None)
@@ -95,6 +124,9 @@ impl McapLog {
             task: channel("taskspace.TaskState", TASK_SCHEMA, "/task")?,
             torque: channel("taskspace.Torque", TORQUE_SCHEMA, "/torque")?,
             tf: channel("foxglove.FrameTransform", FRAME_TRANSFORM_SCHEMA, "/tf")?,
+            scene_robot: channel("foxglove.SceneUpdate", SCENE_UPDATE_SCHEMA, "/scene/robot")?,
+            scene_skeleton: channel("foxglove.SceneUpdate", SCENE_UPDATE_SCHEMA, "/scene/skeleton")?,
+            scene_task: channel("foxglove.SceneUpdate", SCENE_UPDATE_SCHEMA, "/scene/task")?,
             hydraulic: None,
         };
         writer
@@ -108,6 +140,10 @@ impl McapLog {
             joint_names: model.joint_names().into_iter().map(String::from).collect(),
             root_frame: model.frames()[0].name.clone(),
             last_tf_time: f64::NEG_INFINITY,
+            robot_scene: Some(robot_scene),
+            task_scene: TaskScene::new(&model.frames()[0].name, obstacle),
+            last_time: 0.0,
+            scene_finished: false,
         })
     }
 
@@ -122,6 +158,11 @@ impl McapLog {
     /// Logs one instant; `frames` are the world placements of the model's frames (names in `frame_names`),
     /// written to `/tf` at most every 10 ms.
     pub fn write_sample(&mut self, s: &LogSample, frame_names: &[String], frames: &[Transform]) -> Result<(), SimError> {
+        self.last_time = s.t;
+        if let Some(scene) = self.robot_scene.take() {
+            self.write(self.channels.scene_robot, s.t, &scene.links())?;
+            self.write(self.channels.scene_skeleton, s.t, &scene.skeleton())?;
+        }
         self.write(self.channels.joint_state, s.t, &json!({"t": s.t, "name": self.joint_names, "q": s.q, "v": s.v}))?;
         let e = s.x_d - s.x;
         self.write(
@@ -148,26 +189,46 @@ impl McapLog {
         }
         if s.t - self.last_tf_time >= 0.01 - 1e-9 {
             self.last_tf_time = s.t;
-            let sec = s.t.max(0.0).floor();
-            let nsec = ((s.t.max(0.0) - sec) * 1e9).round().min(999_999_999.0);
             for (name, x) in frame_names.iter().zip(frames) {
                 let r = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(x.rot));
                 let message = json!({
-                    "timestamp": {"sec": sec as u64, "nsec": nsec as u64},
+                    "timestamp": time(s.t),
                     "parent_frame_id": self.root_frame,
                     "child_frame_id": name,
                     "translation": {"x": x.trans.x, "y": x.trans.y, "z": x.trans.z},
-                    "rotation": {"x": r.i, "y": r.j, "z": r.k, "w": r.w},
+                    "rotation": quaternion(&r),
                 });
                 self.write(self.channels.tf, s.t, &message)?;
+            }
+            if let Some(update) = self.task_scene.sample(s.t, s.x_d, s.x) {
+                self.write(self.channels.scene_task, s.t, &update)?;
             }
         }
         Ok(())
     }
 
-    /// Writes the summary and footer and closes the file.
+    /// The path points since the last chunk (once).
+    fn finish_scene(&mut self) -> Result<(), SimError> {
+        if !std::mem::replace(&mut self.scene_finished, true) {
+            if let Some(update) = self.task_scene.finish(self.last_time) {
+                self.write(self.channels.scene_task, self.last_time, &update)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the last path points, the summary and the footer, and closes the file.
     pub fn finish(mut self) -> Result<(), SimError> {
+        self.finish_scene()?;
         self.writer.finish().map_err(|e| io_error(&self.path, e))?;
         Ok(())
+    }
+}
+
+impl Drop for McapLog {
+    /// A log dropped without [`McapLog::finish`] (a run that stopped with an error) still gets its last path
+    /// points; the `mcap` writer then finishes the file itself.
+    fn drop(&mut self) {
+        let _ = self.finish_scene();
     }
 }

@@ -590,15 +590,16 @@ def _checked_log(log: JointLog, model) -> None:
 def _sample_period(log: JointLog) -> float:
     """The log's uniform sample period; an error naming the first sample off it by more than 0.1 %."""
     steps = np.diff(log.t)
-    dt = float(np.median(steps))
-    off = np.abs(steps - dt) > 1e-3 * dt
-    if not dt > 0.0 or np.any(off):
-        k = int(np.argmax(off)) + 1 if dt > 0.0 else 1
+    typical = float(np.median(steps))
+    off = np.abs(steps - typical) > 1e-3 * typical
+    if not typical > 0.0 or np.any(off):
+        k = int(np.argmax(off)) + 1 if typical > 0.0 else 1
         raise ValueError(
             f"{log.source}: the twin's estimators need a uniformly sampled log; the step to sample {k} is "
-            f"{steps[k - 1]!r} s, the log's is {dt!r} s"
+            f"{steps[k - 1]!r} s, the log's is {typical!r} s"
         )
-    return dt
+    # The mean step, which a log's times k dt give to round-off (the median step carries one time's rounding).
+    return float((log.t[-1] - log.t[0]) / (len(log.t) - 1))
 
 
 def _window_samples(seconds: float, dt: float, order: int) -> int:

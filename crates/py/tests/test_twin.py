@@ -170,16 +170,22 @@ def test_the_pandas_twin_is_the_simulators(panda_log):
     assert sensors["velocity_from_differences"] and sensors["adc_bits"] == 16 and sensors["delay_periods"] == 1
 
 
-def test_the_sarcos_arms_twin_has_the_servos_bench_bandwidth_and_the_sarcos_sensors():
+def test_the_sarcos_arms_twin_says_its_servo_is_not_a_first_order_lag_and_has_the_sarcos_sensors():
     arm = ts.Robot.default_arm()
     log = excited_log(arm, "sarcos", seconds=1.5)
-    twin = identify_twin(log, arm)
+    with pytest.warns(TwinWarning, match="not a first-order lag of the command") as caught:
+        twin = identify_twin(log, arm)
+    assert len(caught) == 1, [str(w.message) for w in caught]
     actuator = twin.actuator
     bench = np.median([ts.characterise(j, "blocked", condition="sarcos").bandwidth_hz for j in (1, 3, 5)])
-    print(f"equivalent {actuator.bandwidth_hz:.1f} Hz, bench {bench:.1f} Hz, misfit {actuator.relative_misfit:.3f}, "
-          f"sigma_q {twin.sensors.q_noise_std}, filter {twin.sensors.velocity_filter_hz}, delay {twin.delay}")
-    assert actuator.time_constant.determined and within(actuator.bandwidth_hz, bench, 0.15)
-    assert actuator.relative_misfit > 1e-3, "the servo is not exactly first order, and the fit says so"
+    print(f"equivalent {actuator.bandwidth_hz:.1f} Hz ({actuator.time_constant}), bench {bench:.1f} Hz, misfit "
+          f"{actuator.relative_misfit:.3f}, gains {np.round(actuator.gain, 3)}, sigma_q {twin.sensors.q_noise_std}, "
+          f"filter {twin.sensors.velocity_filter_hz}, delay {twin.delay}")
+    # The servo on the moving arm is slower than on the bench and delivers less than commanded, most on the light
+    # wrists (the bench's free inertias show it too); the fit says it is no first-order lag, and how unsure it is.
+    assert actuator.relative_misfit > 0.5 and actuator.bandwidth_hz < bench
+    assert actuator.time_constant.std_error > 0.25 * actuator.time_constant.value
+    assert all(0.3 < g < 1.0 for g in actuator.gain)
     # The preset's sensors: 1e-4 rad of noise through a 16-bit ADC, differences through 50 Hz, one period late.
     sensors = twin.sensors
     assert sensors.adc_bits == 16 and sensors.velocity == "differences" and within(sensors.velocity_filter_hz, 50.0, 1e-6)

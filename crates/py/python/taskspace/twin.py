@@ -88,6 +88,9 @@ MIN_MOVING_FRACTION = 0.05
 #: A velocity that goes either way at fewer samples than this fraction (or 10 samples) never changes sign: the
 #: Coulomb term is then a constant on the log, not separable from a constant torque (a gravity or sensor offset).
 MIN_EACH_DIRECTION_FRACTION = 0.02
+#: Above this relative one-step misfit the actuator is not a first-order lag (the simulator's own valve leaves 1e-12,
+#: the hydraulic servo of ``sarcos`` 0.8): its T_v is only an equivalent, with a warning.
+MAX_FIRST_ORDER_MISFIT = 0.05
 #: The delay is determined when at least this fraction of the bootstrap replicates pick the same lag.
 MIN_DELAY_AGREEMENT = 0.9
 #: Residual of the filtered-difference equation of the velocity, relative to the velocity's changes, below which the
@@ -223,7 +226,9 @@ class TwinEstimate:
         ``velocity_from_differences``, ``velocity_filter_hz``, ``adc_bits``, ``delay_periods``), for
         ``taskspace.condition(base, **overrides)``. Only what was determined is in it, so the base keeps the rest.
         Friction is per joint in :meth:`joint_friction`: the plant's configuration has only one ``friction_scale``
-        of the URDF's ``<dynamics damping friction>``."""
+        of the URDF's ``<dynamics damping friction>``. The twin's actuator is the first-order valve, so the base must
+        be a condition with it (``ideal``, ``hydraulic``): the simulator refuses a valve lag with the hydraulic
+        servo of ``sarcos``."""
         plant: dict = {}
         if self.actuator is not None and self.actuator.time_constant.determined:
             plant["valve_time_constant"] = self.actuator.time_constant.value
@@ -381,48 +386,43 @@ def identify_friction(
     return FrictionEstimate(tuple(joints), float(coulomb_smoothing), d)
 
 
-def identify_actuator(log: JointLog, robot, *, band_window: float = 0.04, replicates: int = 200, seed: int = 0) -> ActuatorEstimate:
+def identify_actuator(log: JointLog, robot, *, replicates: int = 200, seed: int = 0) -> ActuatorEstimate:
     """The valve time constant T_v from the commanded and the delivered torque.
 
-    The plant's valve is ``τ̇ = (c - τ) / T_v`` under the command c = sat(τ_cmd) held over each sample period
-    (zero-order hold), so exactly ``τ[k+1] = a τ[k] + (1 - a) c[k]`` with ``a = e^{-dt/T_v}`` (crates/sim/src/
-    actuator/valve.rs). Fitted by least squares as ``τ_j[k+1] = a τ_j[k] + β_j c_j[k]`` over every joint j and
-    sample, with one ``a`` for the arm (the plant has one T_v) and a gain ``g_j = β_j / (1 - a)`` per joint (1 for
-    the valve); ``T_v = -dt / ln a`` (0 for ``a <= 0``: an ideal torque source).
+    The plant's valve is ``τ̇ = (c - τ) / T_v`` under the command ``c = sat(τ_cmd)`` (clamped at the effort limits)
+    held over each sample period (zero-order hold), so exactly ``τ[k+1] = a τ[k] + (1 - a) c[k]`` with ``a =
+    e^{-dt/T_v}`` (crates/sim/src/actuator/valve.rs). Fitted by least squares as ``τ_j[k+1] = a τ_j[k] + β_j
+    c_j[k]`` over every joint j and sample, with one ``a`` for the arm (the plant has one T_v) and a gain ``g_j =
+    β_j / (1 - a)`` per joint (1 for the valve, below 1 for an actuator that delivers less than commanded);
+    ``T_v = -dt / ln a`` (0 for ``a <= 0``: an ideal torque source). The saturation is the model's effort limits
+    (the plant's ``torque_limit_scale`` 1). Standard error: block bootstrap (module documentation).
 
-    Both torques are first high-passed by the same filter, the signal less its quadratic Savitzky-Golay smooth over
-    ``band_window`` seconds (the band above about 25 Hz at the default 40 ms of a 500 Hz log). A linear filter
-    applied to input and output leaves the valve's equation exact, and it removes the band of the arm's own motion,
-    where another actuator's slow modes dominate: the hydraulic servo of ``sarcos`` delivers a few percent less than
-    commanded with a slow phase lag there (its leakage), which a fit over the whole band passes off as a lag of
-    30-90 ms, where its torque bandwidth is 29 Hz (``taskspace.characterise``). For such an actuator ``T_v`` is the
-    *equivalent* first-order lag over the band, ``gain`` its gain there, and ``relative_misfit`` says how far from
-    first order it is. Samples whose command is beyond the model's effort limit (where the plant saturates it) are
-    left out. Standard error: block bootstrap (module documentation). A command that never changes cannot show a
-    lag: ``determined=False`` and a :class:`TwinWarning`."""
+    For another actuator the fit is the *equivalent* first-order lag over the log's band, which is mostly the
+    band of the arm's motion, and ``relative_misfit`` says how far from first order the actuator is; above
+    ``MAX_FIRST_ORDER_MISFIT`` a :class:`TwinWarning` says so. The hydraulic servo of ``sarcos`` is such a case: on
+    the moving arm in closed loop its torque follows the command with a slow low-gain mode (its leakage) and a
+    spool that needs about a sample to respond, so its equivalent lag is several times its blocked 29 Hz
+    (``taskspace.characterise``) and its misfit large. A command that never changes cannot show a lag:
+    ``determined=False`` and a :class:`TwinWarning`."""
     model = _model_of(robot)
     _checked_log(log, model)
     command = log.require("tau_cmd", "the actuator cannot be identified")
     tau = log.require("tau", "the actuator cannot be identified (it needs the delivered torque)")
     dt = _sample_period(log)
-    width = _window_samples(band_window, dt, order=2)
-    half = width // 2
-    unsaturated = np.abs(command[half : len(command) - half]) <= np.asarray(model.effort_limits)
-    c, out = (x[half : len(x) - half] - _savitzky_golay(x, width, 2, 0, dt) for x in (command, tau))
-    n_rows, n = len(out) - 1, out.shape[1]
-    use = unsaturated[:-1]
-    # One row per joint and sample: τ_j[k+1] on [τ_j[k], c_j[k] in the joint's own column].
-    joint_of_row = np.broadcast_to(np.arange(n), (n_rows, n))[use]
-    columns = np.zeros((len(joint_of_row), 1 + n))
-    columns[:, 0] = out[:-1][use]
-    columns[np.arange(len(joint_of_row)), 1 + joint_of_row] = c[:-1][use]
-    target = out[1:][use]
-    blocks = np.broadcast_to(_blocks(n_rows, width)[:, None], (n_rows, n))[use]
+    effort = np.asarray(model.effort_limits)
+    held = np.clip(command, -effort, effort)[:-1]
+    n_rows, n = held.shape
+    # One row per sample and joint: τ_j[k+1] on [τ_j[k], c_j[k] in the joint's own column].
+    columns = np.zeros((n_rows * n, 1 + n))
+    columns[:, 0] = tau[:-1].ravel()
+    columns[np.arange(n_rows * n), 1 + np.tile(np.arange(n), n_rows)] = held.ravel()
+    target = tau[1:].ravel()
+    blocks = np.repeat(_blocks(n_rows, 1), n)
     draws = _bootstrap_counts(blocks.max() + 1, replicates, seed)
     theta, replicates_theta = _bootstrap_least_squares(columns, target, blocks, draws)
     replicate_t = np.array([_time_constant(a, dt) for a in replicates_theta[:, 0]])
     time_constant = _time_constant(float(theta[0]), dt)
-    change = float(np.sqrt(np.sum((out[1:] - out[:-1])[use] ** 2)))
+    change = float(np.sqrt(np.sum((tau[1:] - tau[:-1]) ** 2)))
     left = float(np.sqrt(np.sum((target - columns @ theta) ** 2)))
     misfit = left / change if change > 0.0 else math.inf
     if not np.any(np.diff(command, axis=0) != 0.0):
@@ -431,6 +431,13 @@ def identify_actuator(log: JointLog, robot, *, band_window: float = 0.04, replic
         estimate = Estimate.undetermined(time_constant, why)
     else:
         estimate = Estimate(time_constant, float(np.std(replicate_t, ddof=1)))
+        if misfit > MAX_FIRST_ORDER_MISFIT:
+            warnings.warn(
+                f"{log.source}: actuator: the delivered torque is not a first-order lag of the command (the fit leaves "
+                f"{misfit:.0%} of its changes): T_v {time_constant * 1e3:.2f} ms is only the equivalent over the log's band",
+                TwinWarning,
+                stacklevel=2,
+            )
     gain = theta[1:] / (1.0 - theta[0]) if theta[0] < 1.0 else np.full(n, math.inf)
     return ActuatorEstimate(estimate, tuple(float(g) for g in gain), misfit, len(target))
 
@@ -523,7 +530,7 @@ def identify_delay(
     best = int(lags[np.argmin(cost.sum(axis=0))])
     chosen = lags[np.argmin(_bootstrap_counts(n_blocks, replicates, seed) @ cost, axis=1)]
     agreement = float(np.mean(chosen == best))
-    spread = float(np.std(chosen * dt, ddof=1))
+    spread = float(np.std(chosen, ddof=1)) * dt
     moving_speed = MOVING_SPEED_IN_SMOOTHING_WIDTHS * coulomb_smoothing
     moving = np.count_nonzero(np.abs(v) > moving_speed, axis=0)
     why = ""

@@ -425,12 +425,17 @@ def identify_actuator(log: JointLog, robot, *, replicates: int = 200, seed: int 
     change = float(np.sqrt(np.sum((tau[1:] - tau[:-1]) ** 2)))
     left = float(np.sqrt(np.sum((target - columns @ theta) ** 2)))
     misfit = left / change if change > 0.0 else math.inf
+    why = ""
     if not np.any(np.diff(command, axis=0) != 0.0):
         why = f"{log.source}: actuator: the commanded torque never changes, so no lag can show"
+    elif not math.isfinite(time_constant):
+        why = f"{log.source}: actuator: the delivered torque does not settle towards the command (decay {theta[0]:.6f} >= 1)"
+    if why:
         warnings.warn(why, TwinWarning, stacklevel=2)
         estimate = Estimate.undetermined(time_constant, why)
     else:
-        estimate = Estimate(time_constant, float(np.std(replicate_t, ddof=1)))
+        spread = float(np.std(replicate_t, ddof=1)) if np.all(np.isfinite(replicate_t)) else math.inf
+        estimate = Estimate(time_constant, spread)
         if misfit > MAX_FIRST_ORDER_MISFIT:
             warnings.warn(
                 f"{log.source}: actuator: the delivered torque is not a first-order lag of the command (the fit leaves "
@@ -450,7 +455,8 @@ def identify_sensors(log: JointLog, robot, *, replicates: int = 200, seed: int =
     - ``q_noise_std``: the RMS residual of a cubic Savitzky-Golay smoother over 9 samples, divided by
       ``√(1 - h₀)`` (``h₀`` the smoother's weight of the sample itself: the residual of white noise has variance
       ``σ² (1 - h₀)``), less the quantisation's ``Δ² / 12``. The motion's own residual over 9 samples is the
-      floor of what it can see (about 1e-6 rad for smooth motion at 500 Hz).
+      floor of what it can see: on the noiseless log of a figure-8 at 500 Hz, 1e-6 rad (and 5e-4 rad/s for the
+      velocity, which the zero-order hold of the torque kinks at every sample).
     - ``velocity``: ``"differences"`` when the logged velocity satisfies the simulator's filtered backward
       difference ``v[k] - v[k-1] = α ((q[k] - q[k-1]) / dt - v[k-1])`` to round-off (``α = 1 - e^{-2π f_c dt}``
       gives ``velocity_filter_hz`` f_c), else ``"sensor"`` with ``v_noise_std`` from the same smoother as ``q``.

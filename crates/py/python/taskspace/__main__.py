@@ -1,4 +1,4 @@
-"""The command line: ``python -m taskspace table|simulate|figure8|report|tune ...`` (``--help`` on each).
+"""The command line: ``python -m taskspace table|simulate|animate|figure8|report|tune|recommend ...`` (``--help`` on each).
 
 The options follow the Rust ``figure8`` example's: the robot (``--robot`` for a bundled arm, or ``--urdf``
 with ``--frame``), the condition preset and its overrides, the gains, the seed.
@@ -198,6 +198,26 @@ def _parser() -> argparse.ArgumentParser:
     u.add_argument("--scheduler", default=None, help="address of a Dask scheduler (implies --executor dask)")
     u.add_argument("--workers", type=int, default=None, help="threads of the local pool (default: one per CPU)")
 
+    c = sub.add_parser("recommend", help="from an arm's log: identify its twin, tune every law on it, recommend one (writes a report)")
+    c.add_argument("log", help="the arm's joint log: .mcap, .csv or .parquet (see taskspace.logs for the layout)")
+    _robot_options(c)
+    c.add_argument("--out", required=True, metavar="DIR", help="directory of the twin, gains files, report and resumable work")
+    c.add_argument("--condition", default="hydraulic", metavar="PRESET|FILE",
+                   help="the base condition whose other parameters the twin keeps: a preset with the valve actuator or a condition JSON file (default hydraulic)")
+    c.add_argument("--laws", "--law", nargs="+", default=["all"], help=_LAWS_HELP + ", or all (default all)")
+    c.add_argument("--trials", type=int, default=60, help="trials per law (default 60; the first is the default gains)")
+    c.add_argument("--train-seeds", nargs="+", type=int, default=[1, 2, 3], help="training seeds (default 1 2 3)")
+    c.add_argument("--heldout-draws", type=int, default=10, help="held-out twins drawn over the identification's uncertainty (default 10; seeds from 101)")
+    c.add_argument("--periods", nargs="+", type=float, default=list(PAPER_PERIODS), help="seconds per cycle (default 8 4 2)")
+    c.add_argument("--cycles", type=int, default=None, help="measured figure-8 cycles per run (default 2)")
+    c.add_argument("--seed", type=int, default=0, help="the optimiser's seed (default 0)")
+    c.add_argument("--effort-bound", type=float, default=None, help="the effort budget (default taskspace.tune.EFFORT_BOUND)")
+    c.add_argument("--gain-margin", type=float, default=None, help="the gain margin factor (default 1.5)")
+    c.add_argument("--replicates", type=int, default=200, help="bootstrap replicates of the identification (default 200)")
+    c.add_argument("--executor", choices=("threads", "dask"), default="threads", help="where runs go (default a local thread pool)")
+    c.add_argument("--scheduler", default=None, help="address of a Dask scheduler (implies --executor dask)")
+    c.add_argument("--workers", type=int, default=None, help="threads of the local pool (default: one per CPU)")
+
     r = sub.add_parser("report", help="rerun the paper's study and write the report (Markdown, figures, data)")
     r.add_argument("--out", default="docs/report", help="directory of the report (default docs/report)")
     r.add_argument(
@@ -323,6 +343,46 @@ def _tune(args) -> None:
     print(f"gains written to {args.out} ({len(laws)} laws, {elapsed:.0f} s)", file=sys.stderr)
 
 
+def _recommend(args) -> None:
+    import time
+
+    from .recommend import recommend
+
+    if args.trials < 1:
+        raise _native.TaskspaceError(f"--trials must be at least 1, got {args.trials}")
+    robot = _robot(args) or _default_robot()
+    started = time.perf_counter()
+    say = lambda stage: print(f"[{time.perf_counter() - started:6.1f} s] {stage}", file=sys.stderr, flush=True)  # noqa: E731
+    executor, client = _executor(args)
+    try:
+        result = recommend(
+            args.log,
+            robot,
+            args.out,
+            condition=args.condition,
+            laws=args.laws,
+            trials=args.trials,
+            train_seeds=args.train_seeds,
+            heldout_draws=args.heldout_draws,
+            periods=args.periods,
+            trajectory=None if args.cycles is None else {"cycles": args.cycles},
+            seed=args.seed,
+            effort_bound=args.effort_bound,
+            gain_margin=args.gain_margin,
+            replicates=args.replicates,
+            executor=executor,
+            max_workers=args.workers,
+            robot_label=args.urdf if args.urdf is not None else f"bundled:{args.robot or 'sarcos'}",
+            progress=say,
+        )
+    finally:
+        if client is not None:
+            client.close()
+    sys.stdout.write(result.markdown_table())
+    print(result.verdict())
+    print(f"twin, gains and report written to {args.out} in {time.perf_counter() - started:.0f} s", file=sys.stderr)
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -339,6 +399,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             return 0
         if args.command == "tune":
             _tune(args)
+            return 0
+        if args.command == "recommend":
+            _recommend(args)
             return 0
         if args.command == "animate" and args.mcap:
             # The log's own run: its robot, law and condition. Any run option given besides would be ignored.

@@ -18,7 +18,8 @@ is this function on the command line)::
    plant uses exactly the URDF's numbers. What the log did not determine keeps the base condition's value (a
    joint's friction: the base's ``friction_scale x max(URDF, floor)``). The inertias stay the nominal URDF's: the
    bindings have no inertial regressor, so the base's controller model error is all that stands for an inertial
-   mismatch.
+   mismatch. Every run follows the arm's own figure-8 plane (the simulator picks a default plane by the URDF's
+   hash, and the twin's URDF is another file).
 3. **Tune** (:func:`taskspace.tune.tune`): every law by the same procedure, on the twin, with the same training
    seeds, budget, constraints and optimiser seed, from the nominal arm's default gains; one resumable journal per
    law.
@@ -429,6 +430,12 @@ def recommend(
     if gain_margin is not None:
         constraints["gain_margin"] = gain_margin
 
+    # The simulator picks a robot's default figure-8 plane (and default gains) by its URDF's hash: on the twin's
+    # URDF, another file, the default arm's frontal plane would become the plane facing the base. So every run
+    # follows the arm's own plane, resolved on the nominal robot (and starts from the nominal default gains).
+    plane = experiment_config(names[0], robot=robot, condition=base, period=periods[0], trajectory=trajectory)["trajectory"]["plane"]
+    trajectory = {**(trajectory or {}), "plane": plane}
+
     say("identifying the twin")
     if not isinstance(log, JointLog):
         log = read_log(log, robot=robot)
@@ -536,7 +543,7 @@ def recommend(
         "heldout_draws": heldout_draws,
         "draw_seeds": list(draw_seeds),
         "periods": list(periods),
-        "trajectory": dict(trajectory or {}),
+        "trajectory": trajectory,
         "seed": seed,
         "effort_bound": results[names[0]].setup["effort_bound"],
         "gain_margin": results[names[0]].setup["gain_margin"],

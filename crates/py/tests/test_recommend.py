@@ -1,0 +1,238 @@
+"""taskspace.recommend and ``python -m taskspace recommend``: from a log of a simulated arm whose parameters the
+pipeline is not told (a seeded random true plant) to a recommended law, checked against the truth: the twin's
+friction, valve lag and delay against the true plant's, and the recommended law on the true plant against the
+best law tuned on the true plant itself (the oracle the pipeline never sees). Tiny budgets (one short figure-8
+cycle, one training seed); scripts/check-recommend.sh runs the oracle check at a real budget."""
+
+import dataclasses
+import json
+import statistics
+
+import numpy as np
+import pytest
+
+import taskspace as ts
+from conftest import MODELS
+from taskspace import sweeps
+from taskspace import tune as tuning
+from taskspace.__main__ import main
+from taskspace.logs import write_log
+from taskspace.recommend import base_friction, draw_twin, twin_condition
+from taskspace.twin import Estimate, identify_twin
+from test_twin import excited_log, true_friction, within
+
+pytest.importorskip("optuna")
+
+#: The tests' budget: one fast figure-8 cycle, one training seed, eight held-out draws (the controller model error that each seed draws varies the score by a factor of 2 between seeds, so fewer draws rank by luck).
+BUDGET = dict(trials=12, train_seeds=(1,), heldout_draws=8, periods=(2.0,), trajectory={"cycles": 1}, seed=0)
+#: Seeds of the true plant on which the recommended and the oracle's laws are compared (neither tuner saw them).
+TRUTH_SEEDS = tuple(range(201, 209))
+HYDRAULIC_FLOOR = {"coulomb": 0.002, "viscous": 0.01}
+
+
+def true_plant(seed):
+    """A random true plant (the hydraulic condition with its friction floor, a random friction scale, valve lag,
+    sensor noise and delay), and its parameters."""
+    rng = np.random.default_rng(seed)
+    truth = dict(
+        friction_scale=float(rng.uniform(0.8, 2.0)),
+        valve=float(rng.uniform(0.003, 0.012)),
+        q_noise=float(rng.uniform(3e-5, 2e-4)),
+        v_noise=float(rng.uniform(0.003, 0.02)),
+        delay=int(rng.integers(0, 4)),
+    )
+    condition = ts.condition(
+        "hydraulic",
+        plant={"valve_time_constant": truth["valve"], "friction_scale": truth["friction_scale"]},
+        sensors={"q_noise_std": truth["q_noise"], "v_noise_std": truth["v_noise"], "delay_periods": truth["delay"]},
+    )
+    return condition, truth
+
+
+def true_scores(robot, condition, gains_by_law, periods, trajectory, seeds=TRUTH_SEEDS):
+    """Each law's score on the true plant: the median over ``seeds`` of the mean over the speeds of the RMS task
+    error, a divergence counting as the tuner's divergence error (the tuner's own held-out score)."""
+    configs = [
+        ts.experiment_config(law, robot=robot, condition=condition, period=p, trajectory=trajectory, gains=g, seed=s)
+        for law, g in gains_by_law.items()
+        for s in seeds
+        for p in periods
+    ]
+    records = iter(ts.sweep(configs, robot=robot, max_workers=1, dataframe=False))
+    diverged_as = tuning.diverged_error(robot, configs[0]["trajectory"])
+    out = {}
+    for law in gains_by_law:
+        per_seed = []
+        for _ in seeds:
+            runs = [next(records) for _ in periods]
+            per_seed.append(statistics.fmean(diverged_as if r["diverged_at"] is not None else r["rms_error"] for r in runs))
+        out[law] = statistics.median(per_seed)
+    return out
+
+
+def oracle(robot, condition, budget):
+    """Every law tuned on the true plant by the same procedure and budget, scored on :data:`TRUTH_SEEDS`."""
+    tuned = {}
+    for law in ts.LAWS:
+        r = tuning.tune(
+            law,
+            condition=condition,
+            robot=robot,
+            trials=budget["trials"],
+            train_seeds=budget["train_seeds"],
+            heldout_seeds=TRUTH_SEEDS,
+            periods=budget["periods"],
+            trajectory=budget["trajectory"],
+            seed=budget["seed"],
+            heldout_runs=False,
+            max_workers=1,
+        )
+        if r.feasible:
+            tuned[law] = r.gains
+    return true_scores(robot, condition, tuned, budget["periods"], budget["trajectory"])
+
+
+def cli(log_path, out, *extra):
+    b = BUDGET
+    return main(
+        ["recommend", str(log_path), "--out", str(out), "--trials", str(b["trials"]), "--train-seeds", *map(str, b["train_seeds"]),
+         "--heldout-draws", str(b["heldout_draws"]), "--periods", *map(str, b["periods"]), "--cycles", str(b["trajectory"]["cycles"]),
+         "--seed", str(b["seed"]), "--workers", "1", *extra]
+    )
+
+
+ARM = ts.Robot.default_arm()
+TRUE_CONDITION, TRUTH = true_plant(19)
+URDF_OPTIONS = ("--urdf", str(MODELS / "sarcos_master_arm.urdf"), "--frame", "hand", "--rest", ",".join(map(repr, map(float, ARM.rest))))
+
+
+@pytest.fixture(scope="module")
+def log_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("log") / "arm.csv"
+    write_log(excited_log(ARM, TRUE_CONDITION), path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def run(log_file, tmp_path_factory):
+    out = tmp_path_factory.mktemp("recommend")
+    assert cli(log_file, out, *URDF_OPTIONS) == 0
+    return out
+
+
+def test_the_command_writes_the_twin_the_gains_and_a_report_ranking_every_law(run):
+    for name in ("twin/condition.json", "twin/robot.urdf", "twin/estimate.json", "recommendation.json", "report.md", "ranking.png", "twin.png"):
+        assert (run / name).stat().st_size > 0, name
+    result = json.loads((run / "recommendation.json").read_text())
+    rows = {r["law"]: r for r in result["rows"]}
+    assert sorted(rows) == sorted(ts.LAWS)
+    for law, r in rows.items():
+        content = ts.gains_file.read_gains_file(run / r["gains_file"])
+        assert list(content["laws"]) == [law] and content["condition"]["name"] == "twin"
+        assert (content["laws"][law]["gains"] is None) == (not r["feasible"])
+    feasible = [r for r in result["rows"] if r["feasible"]]
+    assert feasible, "no law is feasible on the twin"
+    # ranked 1..k in the order of (diverged, median), infeasible laws unranked and last
+    assert [r["rank"] for r in feasible] == list(range(1, len(feasible) + 1))
+    assert [(r["diverged_draws"] > 0, r["median"]) for r in feasible] == sorted((r["diverged_draws"] > 0, r["median"]) for r in feasible)
+    assert all(r["rank"] is None and r["median"] is None for r in result["rows"] if not r["feasible"])
+    assert result["recommended"] == feasible[0]["law"]
+    for r in feasible:
+        assert len(r["scores"]) == BUDGET["heldout_draws"] and r["low"] <= r["median"] <= r["high"]
+    if len(feasible) > 1:
+        assert result["margin"] == pytest.approx(feasible[1]["median"] - feasible[0]["median"])
+        assert result["significant"] == (not feasible[0]["low"] <= feasible[1]["median"] <= feasible[0]["high"])
+    report = (run / "report.md").read_text()
+    assert result["verdict"] in report and "ranking.png" in report and "twin.png" in report
+    assert "inertial regressor" in report and "trials: `12`" in report
+    for law in ts.LAWS:
+        assert f"| {law}" in report
+
+
+def test_the_twin_carries_the_true_plants_friction_valve_and_delay(run):
+    estimate = json.loads((run / "twin/estimate.json").read_text())
+    urdf = ts.Model.from_urdf(run / "twin/robot.urdf")
+    viscous, coulomb = true_friction(ARM.model, TRUTH["friction_scale"], HYDRAULIC_FLOOR)
+    for joint, identified, b, f in zip(urdf.joints, estimate["friction"]["joints"], viscous, coulomb):
+        assert identified["joint"] == joint.name and identified["viscous"]["determined"]
+        # the URDF holds exactly the identified numbers, and they are the truth's
+        assert joint.damping == identified["viscous"]["value"] and joint.friction == identified["coulomb"]["value"]
+        assert within(joint.damping, b, 0.1, 0.01) and within(joint.friction, f, 0.1, 0.01), (joint.name, joint.damping, b, joint.friction, f)
+    # the inertias stay the nominal URDF's
+    assert [j.mass for j in urdf.joints] == [j.mass for j in ARM.model.joints]
+    condition = ts.condition(json.loads((run / "twin/condition.json").read_text()))
+    assert condition["plant"]["friction_scale"] == 1.0 and condition["plant"]["friction_floor"] is None
+    assert within(condition["plant"]["valve_time_constant"], TRUTH["valve"], 0.02)
+    assert condition["sensors"]["delay_periods"] == TRUTH["delay"]
+    assert within(condition["sensors"]["q_noise_std"], TRUTH["q_noise"], 0.1)
+    assert condition["controller_model"] == ts.condition("hydraulic")["controller_model"]
+    # the plant of the twin uses the URDF's friction as it is: a run on it is a run on the identified numbers
+    twin_arm = ts.Robot(urdf, "hand", ARM.rest, ARM.task_offset)
+    assert ts.simulate("acc2", robot=twin_arm, condition=condition, period=2.0, trajectory={"cycles": 1}).metrics.rms_error is not None
+
+
+def test_the_recommended_law_on_the_true_plant_is_within_10_percent_of_the_oracle(run):
+    result = json.loads((run / "recommendation.json").read_text())
+    law = result["recommended"]
+    gains = ts.gains_file.gains_for(run / f"gains/{law}.json", law, ts.Robot(ts.Model.from_urdf(run / "twin/robot.urdf"), "hand", ARM.rest))
+    mine = true_scores(ARM, TRUE_CONDITION, {law: gains}, BUDGET["periods"], BUDGET["trajectory"])[law]
+    best = oracle(ARM, TRUE_CONDITION, BUDGET)
+    best_law = min(best, key=best.get)
+    print(f"recommended {law}: {1e3 * mine:.3f} mm on the true plant; oracle {best_law}: {1e3 * best[best_law]:.3f} mm; {best}")
+    assert mine <= 1.1 * best[best_law], (law, mine, best_law, best[best_law])
+
+
+def test_a_rerun_replays_every_trial_and_heldout_run(run, log_file, monkeypatch):
+    before = (run / "recommendation.json").read_text()
+    journals = {p.name: p.read_text() for p in (run / "journals").iterdir()}
+    runs = []
+    real = sweeps.run_record
+    monkeypatch.setattr(sweeps, "run_record", lambda *a, **k: runs.append(a) or real(*a, **k))
+    assert cli(log_file, run, *URDF_OPTIONS) == 0
+    assert runs == []
+    assert {p.name: p.read_text() for p in (run / "journals").iterdir()} == journals
+    assert (run / "recommendation.json").read_text() == before
+
+
+def test_draws_spread_what_was_determined_and_keep_the_base_for_the_rest(log_file):
+    log = ts.logs.read_log(log_file, robot=ARM)
+    twin = identify_twin(log, ARM, replicates=50)
+    nominal = twin_condition(twin)
+    a, friction_a = draw_twin(twin, ARM, "hydraulic", 101)
+    b, _ = draw_twin(twin, ARM, "hydraulic", 102)
+    assert draw_twin(twin, ARM, "hydraulic", 101) == (a, friction_a)  # seeded
+    assert a["plant"]["valve_time_constant"] != nominal["plant"]["valve_time_constant"]
+    assert a["sensors"]["q_noise_std"] != b["sensors"]["q_noise_std"]
+    se = twin.sensors.q_noise_std.std_error
+    assert abs(a["sensors"]["q_noise_std"] - twin.sensors.q_noise_std.value) < 5 * se
+    # an undetermined valve lag and joint friction are the base's in every draw
+    why = "not excited"
+    j0 = twin.friction.joints[0]
+    undetermined = dataclasses.replace(
+        twin,
+        actuator=dataclasses.replace(twin.actuator, time_constant=Estimate.undetermined(0.5, why)),
+        friction=dataclasses.replace(
+            twin.friction,
+            joints=(dataclasses.replace(j0, viscous=Estimate.undetermined(9.0, why), coulomb=Estimate.undetermined(9.0, why)), *twin.friction.joints[1:]),
+        ),
+    )
+    c, friction_c = draw_twin(undetermined, ARM, "hydraulic", 101)
+    assert c["plant"]["valve_time_constant"] == ts.condition("hydraulic")["plant"]["valve_time_constant"]
+    assert friction_c[j0.joint] == base_friction(ARM, "hydraulic")[j0.joint]
+
+
+def test_bad_logs_unknown_frames_and_other_joints_are_clear_errors(log_file, tmp_path, capsys):
+    log = ts.logs.read_log(log_file)
+    bad = dataclasses.replace(log, tau=np.where(np.arange(len(log.t))[:, None] == 30, np.nan, log.tau))
+    write_log(bad, tmp_path / "bad.csv")
+    assert cli(tmp_path / "bad.csv", tmp_path / "out", *URDF_OPTIONS) == 2
+    assert "tau of joint R_SFE is not finite at sample 30" in capsys.readouterr().err
+    assert cli(log_file, tmp_path / "out", "--urdf", str(MODELS / "sarcos_master_arm.urdf"), "--frame", "nope") == 2
+    assert "no frame named 'nope'" in capsys.readouterr().err
+    assert cli(log_file, tmp_path / "out", "--robot", "panda") == 2
+    err = capsys.readouterr().err
+    assert "the log's joints are not the robot's" in err and "panda_joint1" in err
+    assert cli(tmp_path / "missing.csv", tmp_path / "out") == 2
+    assert "no such log" in capsys.readouterr().err
+    assert cli(log_file, tmp_path / "out", "--condition", "sarcos") == 2
+    assert "the twin's actuator is the identified first-order valve" in capsys.readouterr().err

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# The oracle check of issue 19 at a real budget (not part of the test suite): on the default arm and on the Panda,
+# a log of a seeded random true plant goes through `python -m taskspace recommend`, and the recommended law, run
+# with its recommended gains on the TRUE plant, is compared with the best law tuned on the true plant itself by the
+# same procedure and budget (the oracle the pipeline never sees), on seeds neither tuner saw. Prints both and
+# fails when the recommended law is more than 10 % worse. About 10 minutes on one core.
+#
+#   scripts/check-recommend.sh [OUT]      (PYTHON: the interpreter with taskspace and optuna, default python)
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+out="${1:-${TMPDIR:-/tmp}/check-recommend}"
+mkdir -p "$out"
+cd "$root/crates/py/tests"
+"${PYTHON:-python}" - "$out" <<'PY'
+import sys
+import time
+from pathlib import Path
+
+import taskspace as ts
+from taskspace.__main__ import main
+from taskspace.logs import write_log
+from test_recommend import TRUTH_SEEDS, oracle, true_plant, true_scores
+from test_twin import excited_log
+
+out = Path(sys.argv[1])
+BUDGET = dict(trials=20, train_seeds=(1, 2), heldout_draws=10, periods=(4.0, 2.0), trajectory={"cycles": 1}, seed=0)
+failed = False
+for name, plant_seed, amplitude in (("sarcos", 19, 0.2), ("panda", 23, 0.25)):
+    robot = ts.Robot.bundled(name)
+    condition, truth = true_plant(plant_seed)
+    log = out / f"{name}.csv"
+    write_log(excited_log(robot, condition, amplitude=amplitude), log)
+    started = time.perf_counter()
+    b = BUDGET
+    argv = ["recommend", str(log), "--robot", name, "--out", str(out / name), "--trials", str(b["trials"]),
+            "--train-seeds", *map(str, b["train_seeds"]), "--heldout-draws", str(b["heldout_draws"]),
+            "--periods", *map(str, b["periods"]), "--cycles", str(b["trajectory"]["cycles"]), "--workers", "1"]
+    print("python -m taskspace " + " ".join(argv), flush=True)
+    if main(argv) != 0:
+        sys.exit(f"{name}: recommend failed")
+    pipeline = time.perf_counter() - started
+    import json
+
+    result = json.loads((out / name / "recommendation.json").read_text())
+    law = result["recommended"]
+    gains = next(r["gains"] for r in result["rows"] if r["law"] == law)
+    mine = true_scores(robot, condition, {law: gains}, b["periods"], b["trajectory"])[law]
+    started = time.perf_counter()
+    best = oracle(robot, condition, b)
+    best_law = min(best, key=best.get)
+    within = mine <= 1.1 * best[best_law]
+    failed |= not within
+    print(f"{name}: true plant {truth}")
+    print(f"{name}: recommend took {pipeline:.0f} s, the oracle {time.perf_counter() - started:.0f} s")
+    print(f"{name}: recommended {law}: {1e3 * mine:.3f} mm on the true plant (seeds {TRUTH_SEEDS[0]}-{TRUTH_SEEDS[-1]}); "
+          f"oracle {best_law}: {1e3 * best[best_law]:.3f} mm ({'within' if within else 'NOT within'} 10 %)")
+    print(f"{name}: oracle per law (mm): " + ", ".join(f"{k} {1e3 * v:.3f}" for k, v in sorted(best.items(), key=lambda kv: kv[1])), flush=True)
+sys.exit(1 if failed else 0)
+PY

@@ -325,6 +325,8 @@ fn series_dict<'py>(py: Python<'py>, series: taskspace_sim::TimeSeries) -> PyRes
     d.set_item("t", PyArray1::from_vec(py, series.t))?;
     d.set_item("q", matrix(series.q, n)?)?;
     d.set_item("v", matrix(series.v, n)?)?;
+    d.set_item("q_measured", matrix(series.q_measured, n)?)?;
+    d.set_item("v_measured", matrix(series.v_measured, n)?)?;
     d.set_item("tau_cmd", matrix(series.tau_cmd, n)?)?;
     d.set_item("tau", matrix(series.tau, n)?)?;
     d.set_item("x", matrix(series.x, 3)?)?;
@@ -341,7 +343,7 @@ fn series_dict<'py>(py: Python<'py>, series: taskspace_sim::TimeSeries) -> PyRes
 
 /// Runs one experiment (`config` is the JSON of an `ExperimentConfig`) on `robot` with the GIL released;
 /// with `mcap`, also writes a log there. Returns `(config_json, metrics_json, series)` where `series` maps
-/// `t` (N,), `q`, `v`, `tau_cmd`, `tau` (N, n), `x`, `x_d`, `e` (N, 3), `posture_error` (N,) and the hydraulic
+/// `t` (N,), `q`, `v`, `q_measured`, `v_measured`, `tau_cmd`, `tau` (N, n), `x`, `x_d`, `e` (N, 3), `posture_error` (N,) and the hydraulic
 /// `pressure_a`, `pressure_b`, `spool` ((N, n), or (N, 0) without the hydraulic actuator) to arrays.
 #[pyfunction]
 #[pyo3(signature = (robot, config, mcap = None))]

@@ -44,7 +44,7 @@ def test_columns_in_another_order_come_back_in_the_robots(run, tmp_path):
     arm = ts.Robot.default_arm()
     back = read_log(tmp_path / "shuffled.csv", robot=arm)
     assert back.joint_names == tuple(arm.model.joint_names)
-    np.testing.assert_array_equal(back.q, result.q)
+    np.testing.assert_array_equal(back.q, result.q_measured)
     assert read_log(tmp_path / "shuffled.csv").joint_names == tuple(reversed(arm.model.joint_names))
 
 
@@ -57,7 +57,7 @@ def test_what_a_log_lacks_is_named_with_what_it_prevents(run, tmp_path):
     assert log.v is None and log.tau_cmd is None and log.tau is None
     with pytest.raises(ValueError, match=r"q\.parquet: no commanded torque: the actuator cannot be identified"):
         log.require("tau_cmd", "the actuator cannot be identified")
-    np.testing.assert_array_equal(log.q, result.q)
+    np.testing.assert_array_equal(log.q, result.q_measured)
 
 
 @pytest.mark.parametrize(

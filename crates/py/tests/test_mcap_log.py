@@ -39,7 +39,7 @@ def test_the_official_reader_reads_every_channel(tmp_path):
             if channel.topic == "/task":
                 last_task = body
             if channel.topic == "/joint_state":
-                assert len(body["q"]) == len(body["name"]) == 7
+                assert len(body["q"]) == len(body["name"]) == len(body["q_measured"]) == len(body["v_measured"]) == 7
             if channel.topic == "/tf":
                 r = body["rotation"]
                 assert abs(r["x"] ** 2 + r["y"] ** 2 + r["z"] ** 2 + r["w"] ** 2 - 1.0) < 1e-9

@@ -276,3 +276,23 @@ def test_bad_logs_are_errors_that_name_the_problem(arm_log):
     short = JointLog(arm_log.joint_names, arm_log.t[:50], arm_log.q[:50], source="short")
     with pytest.raises(ValueError, match="the log has 50 samples"):
         identify_sensors(short, arm)
+
+
+def test_a_figure8_runs_mcap_log_shows_the_sensors_the_controller_saw(tmp_path):
+    """A run's log (``simulate(..., mcap=...)``, as ``figure8 --mcap`` writes it) holds what the sensors gave the
+    controller, so its twin has the condition's noise and delay (not a noiseless, undelayed arm)."""
+    from taskspace.logs import read_log
+
+    arm = ts.Robot.default_arm()
+    path = tmp_path / "run.mcap"
+    run = ts.simulate("khatib", condition=ARM, period=2.0, trajectory={"cycles": 1}, mcap=str(path))
+    assert not np.array_equal(run.q_measured, run.q)
+    log = read_log(path, robot=arm)
+    np.testing.assert_array_equal(log.q, run.q_measured)
+    np.testing.assert_array_equal(log.v, run.v_measured)
+    np.testing.assert_array_equal(JointLog.from_run(run).q, run.q_measured)
+    sensors = identify_sensors(log, arm)
+    assert within(sensors.q_noise_std.value, ARM_TRUTH["q_noise"], 0.1), sensors
+    assert sensors.velocity == "sensor" and within(sensors.v_noise_std.value, ARM_TRUTH["v_noise"], 0.1), sensors
+    delay = identify_delay(log, arm)
+    assert delay.determined and delay.samples == ARM_TRUTH["delay"], delay

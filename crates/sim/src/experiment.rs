@@ -196,7 +196,7 @@ pub(crate) fn run_with_controller_model(
         }
         // log
         let e = reference.x - x;
-        record(&mut series, t, plant.as_ref(), &tau_cmd, &x, &reference.x, &robot.rest);
+        record(&mut series, t, plant.as_ref(), (sensors.q(), sensors.v()), &tau_cmd, &x, &reference.x, &robot.rest);
         if let Some(q_r) = controller.reference_posture() {
             series.windup.push(q_r.iter().zip(plant.q()).map(|(r, q)| (r - q).powi(2)).sum::<f64>().sqrt());
         }
@@ -211,6 +211,8 @@ pub(crate) fn run_with_controller_model(
                 t,
                 q: plant.q(),
                 v: plant.v(),
+                q_measured: sensors.q(),
+                v_measured: sensors.v(),
                 tau_cmd: &tau_cmd,
                 tau: plant.applied_torque(),
                 x_d: &reference.x,
@@ -310,10 +312,24 @@ fn task_position(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, offs
     Ok(frame_placement(model, data, q, frame)?.act_point(offset))
 }
 
-fn record(series: &mut TimeSeries, t: f64, plant: &dyn Plant, tau_cmd: &[f64], x: &Vector3<f64>, x_d: &Vector3<f64>, rest: &[f64]) {
+/// One row of the time series: the true state, what the sensors gave the controller (`measured`: q, v), the
+/// torques and the task.
+#[allow(clippy::too_many_arguments)]
+fn record(
+    series: &mut TimeSeries,
+    t: f64,
+    plant: &dyn Plant,
+    measured: (&[f64], &[f64]),
+    tau_cmd: &[f64],
+    x: &Vector3<f64>,
+    x_d: &Vector3<f64>,
+    rest: &[f64],
+) {
     series.t.push(t);
     series.q.extend_from_slice(plant.q());
     series.v.extend_from_slice(plant.v());
+    series.q_measured.extend_from_slice(measured.0);
+    series.v_measured.extend_from_slice(measured.1);
     series.tau_cmd.extend_from_slice(tau_cmd);
     series.tau.extend_from_slice(plant.applied_torque());
     series.x.extend_from_slice(x.as_slice());

@@ -1,7 +1,8 @@
 //! MCAP logs of a run, readable by Foxglove and by the official `mcap` readers.
 //!
 //! Channels (JSON messages, each with a JSON schema):
-//! - `/joint_state` (`taskspace.JointState`): `t`, `name[]`, `q[]`, `v[]` (true plant state);
+//! - `/joint_state` (`taskspace.JointState`): `t`, `name[]`, `q[]`, `v[]` (true plant state), `q_measured[]`,
+//!   `v_measured[]` (what the sensors gave the controller: noise, quantisation, velocity estimate, delay);
 //! - `/task` (`taskspace.TaskState`): `t`, `x_d[3]`, `x[3]`, `e[3]`, `error_norm`;
 //! - `/torque` (`taskspace.Torque`): `t`, `commanded[]`, `applied[]` (the torque the actuators deliver);
 //! - `/hydraulic` (`taskspace.Hydraulic`), with the hydraulic actuator only: `t`, `pressure_a[]`,
@@ -43,6 +44,10 @@ pub struct LogSample<'a> {
     pub q: &'a [f64],
     /// True joint velocities.
     pub v: &'a [f64],
+    /// The joint positions the sensors gave the controller.
+    pub q_measured: &'a [f64],
+    /// The joint velocities the sensors gave the controller.
+    pub v_measured: &'a [f64],
     /// Commanded torques.
     pub tau_cmd: &'a [f64],
     /// Applied torques (after valve and saturation).
@@ -84,7 +89,7 @@ pub struct McapLog {
     scene_finished: bool,
 }
 
-const JOINT_STATE_SCHEMA: &str = r#"{"type":"object","title":"taskspace.JointState","properties":{"t":{"type":"number","description":"time (s)"},"name":{"type":"array","items":{"type":"string"}},"q":{"type":"array","items":{"type":"number"},"description":"joint positions (rad)"},"v":{"type":"array","items":{"type":"number"},"description":"joint velocities (rad/s)"}}}"#;
+const JOINT_STATE_SCHEMA: &str = r#"{"type":"object","title":"taskspace.JointState","properties":{"t":{"type":"number","description":"time (s)"},"name":{"type":"array","items":{"type":"string"}},"q":{"type":"array","items":{"type":"number"},"description":"joint positions (rad)"},"v":{"type":"array","items":{"type":"number"},"description":"joint velocities (rad/s)"},"q_measured":{"type":"array","items":{"type":"number"},"description":"measured joint positions, as the controller got them (rad)"},"v_measured":{"type":"array","items":{"type":"number"},"description":"measured joint velocities, as the controller got them (rad/s)"}}}"#;
 const TASK_SCHEMA: &str = r#"{"type":"object","title":"taskspace.TaskState","properties":{"t":{"type":"number"},"x_d":{"type":"array","items":{"type":"number"},"description":"desired position (m)"},"x":{"type":"array","items":{"type":"number"},"description":"actual position (m)"},"e":{"type":"array","items":{"type":"number"},"description":"x_d - x (m)"},"error_norm":{"type":"number","description":"|x_d - x| (m)"}}}"#;
 const TORQUE_SCHEMA: &str = r#"{"type":"object","title":"taskspace.Torque","properties":{"t":{"type":"number"},"commanded":{"type":"array","items":{"type":"number"},"description":"controller output (N m)"},"applied":{"type":"array","items":{"type":"number"},"description":"delivered by the valves (N m)"}}}"#;
 const HYDRAULIC_SCHEMA: &str = r#"{"type":"object","title":"taskspace.Hydraulic","properties":{"t":{"type":"number"},"pressure_a":{"type":"array","items":{"type":"number"},"description":"chamber A pressure (Pa)"},"pressure_b":{"type":"array","items":{"type":"number"},"description":"chamber B pressure (Pa)"},"spool":{"type":"array","items":{"type":"number"},"description":"spool position (1 = fully open towards A)"}}}"#;
@@ -163,7 +168,7 @@ impl McapLog {
             self.write(self.channels.scene_robot, s.t, &scene.links())?;
             self.write(self.channels.scene_skeleton, s.t, &scene.skeleton())?;
         }
-        self.write(self.channels.joint_state, s.t, &json!({"t": s.t, "name": self.joint_names, "q": s.q, "v": s.v}))?;
+        self.write(self.channels.joint_state, s.t, &json!({"t": s.t, "name": self.joint_names, "q": s.q, "v": s.v, "q_measured": s.q_measured, "v_measured": s.v_measured}))?;
         let e = s.x_d - s.x;
         self.write(
             self.channels.task,

@@ -16,6 +16,14 @@ pub struct TimeSeries {
     pub q: Vec<f64>,
     /// True joint velocities (n per row).
     pub v: Vec<f64>,
+    /// The joint positions the sensors gave the controller (n per row): the true ones through the condition's
+    /// noise, quantisation and delay, what a real arm's log records.
+    #[serde(default)]
+    pub q_measured: Vec<f64>,
+    /// The joint velocities the sensors gave the controller (n per row): measured with noise, or the filtered
+    /// differences of the measured positions, delayed like them.
+    #[serde(default)]
+    pub v_measured: Vec<f64>,
     /// Commanded torques (n per row).
     pub tau_cmd: Vec<f64>,
     /// Applied torques (n per row).

@@ -8,7 +8,10 @@ joint positions ``q`` and, where the log has them, the measured joint velocities
   same layout, which is the documented one for logs of other arms. JSON messages, each with its time ``t`` (s):
 
   - ``/joint_state`` (required): ``t``, ``name`` (the joint names, the same in every message), ``q``, and ``v``
-    (measured velocities) if measured;
+    (measured velocities) if measured. taskspace's own logs also hold the simulated truth: there ``q`` and ``v``
+    are the plant's true state and ``q_measured``, ``v_measured`` what the sensors gave the controller (noise,
+    quantisation, velocity estimate, delay); a log is what the arm's controller saw, so where ``q_measured`` is
+    present it is read as ``q`` (and ``v_measured`` as ``v``), as a real arm's log records them;
   - ``/torque`` (optional): ``t``, ``commanded`` and/or ``applied`` (measured), one message per joint-state
     message, at the same times.
 
@@ -55,9 +58,12 @@ class JointLog:
 
     @staticmethod
     def from_run(run, source: str = "") -> "JointLog":
-        """The joint log of a :class:`taskspace.SimResult` (its recorded ``t``, ``q``, ``v``, ``tau_cmd``, ``tau``)."""
+        """The joint log of a :class:`taskspace.SimResult`, as the arm's controller saw the run: its ``t``, the
+        measured ``q_measured`` and ``v_measured`` as ``q`` and ``v`` (what a real arm's log records; the run's true
+        ``q`` and ``v`` are what no log of a real arm has), ``tau_cmd`` and ``tau``."""
         names = tuple(_robot_of(run.config).model.joint_names)
-        columns = {name: np.asarray(getattr(run, name), float) for name in ("t", "q", "v", "tau_cmd", "tau")}
+        recorded = {"t": "t", "q": "q_measured", "v": "v_measured", "tau_cmd": "tau_cmd", "tau": "tau"}
+        columns = {name: np.asarray(getattr(run, field_name), float) for name, field_name in recorded.items()}
         return _checked(source or f"the run of {run.config['law']}", names, columns)
 
     def to_dataframe(self):
@@ -135,9 +141,11 @@ def _from_mcap(path: Path):
         k = next(k for k, row in enumerate(listed) if row != listed[0])
         raise ValueError(f"{path}: /joint_state message {k} names the joints {list(listed[k])}, message 0 {list(listed[0])}")
     names = tuple(listed)
-    columns = {"t": np.asarray(joint_state["t"], float), "q": np.asarray(joint_state["q"], float)}
-    if "v" in joint_state:
-        columns["v"] = np.asarray(joint_state["v"], float)
+    # taskspace's own logs: the measurement, not the simulated truth (see the module documentation)
+    q_field, v_field = ("q_measured", "v_measured") if "q_measured" in joint_state else ("q", "v")
+    columns = {"t": np.asarray(joint_state["t"], float), "q": np.asarray(joint_state[q_field], float)}
+    if v_field in joint_state:
+        columns["v"] = np.asarray(joint_state[v_field], float)
     torque = mcap.topics.get("/torque")
     if torque is not None:
         if "t" not in torque or len(torque["t"]) != len(columns["t"]) or not np.array_equal(torque["t"], columns["t"]):

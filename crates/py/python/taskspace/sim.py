@@ -252,6 +252,10 @@ class SimResult:
     #: True joint positions and velocities (N, n).
     q: np.ndarray = field(repr=False)
     v: np.ndarray = field(repr=False)
+    #: The joint positions and velocities the sensors gave the controller (N, n): the true ones through the
+    #: condition's noise, quantisation, velocity estimate and delay (what a real arm's log records).
+    q_measured: np.ndarray = field(repr=False)
+    v_measured: np.ndarray = field(repr=False)
     #: Commanded and applied (after valve lag and saturation) torques (N, n).
     tau_cmd: np.ndarray = field(repr=False)
     tau: np.ndarray = field(repr=False)

@@ -42,9 +42,9 @@ Conventions shared by the estimators:
   that never changes, an arm too still to see a delay) is an :class:`Estimate` with ``determined=False``, an
   infinite ``std_error``, the ``reason``, and a :class:`TwinWarning`; never a confident number. A signal the log
   lacks is an error from :meth:`JointLog.require` that names what cannot be done.
-- A log of a simulated run (:meth:`JointLog.from_run`) holds the plant's true ``q`` and ``v``, not what its
-  sensors measured: its sensors identify as noiseless and its delay as 0. A log of what the sensors deliver is
-  what :meth:`taskspace.Plant.measure` returns (as a real arm's controller logs them).
+- The log's ``q`` and ``v`` must be what the sensors delivered (as a real arm's controller logs them), not a
+  simulation's truth: :meth:`JointLog.from_run` and taskspace's MCAP logs give the measured ones
+  (``q_measured``, ``v_measured`` of a run), as does a loop that logs :meth:`taskspace.Plant.measure`.
 - The inertias are the nominal model's: the Python bindings expose no inertial regressor, so friction is fitted to
   the residual of the nominal inverse dynamics, not jointly with the base parameters (an inertial error of the
   model ends up in the friction residual).

@@ -1,6 +1,7 @@
 """The tuner (taskspace.tune) and gains files (taskspace.gains_file): tiny budgets on short figure-8s, so that
 the tests are cheap; the real budget is a benchmark (see the crates/py README)."""
 
+import dataclasses
 import json
 import subprocess
 
@@ -151,6 +152,19 @@ def test_when_no_trial_meets_the_constraints_it_says_so_and_returns_no_gains():
     assert r.least_violating is not None and r.least_violating.effort > 1e-9
     assert "no trial meets the constraints" in r.summary()
     assert r.to_dict()["gains"] is None
+
+
+def test_an_infeasible_law_writes_and_reads_back_as_a_gains_file(tmp_path):
+    # The least violating trial of an infeasible law may never have had the gain-margin runs (they run only
+    # where they can change the result, and always for trial 0, the least violating one here, so the test makes
+    # it one without): the file says so with null, which the Rust schema (figure8 --gains) reads too.
+    r = tuned("acc2", trials=2, effort_bound=1e-9)
+    r = dataclasses.replace(r, least_violating=dataclasses.replace(r.least_violating, number=1, margin_diverged=None))
+    path = tmp_path / "g.json"
+    gains_file.write_gains_file(path, [r], ts.Robot.default_arm())
+    content = gains_file.read_gains_file(path, ts.Robot.default_arm())
+    assert content["laws"]["acc2"]["gains"] is None
+    assert content["laws"]["acc2"]["least_violating"]["margin_diverged"] is None
 
 
 def test_warm_start_gains_are_tried_right_after_the_defaults(acc1):

@@ -151,8 +151,9 @@ pub struct TrialRecord {
     pub score: f64,
     /// Diverged training runs.
     pub diverged: u32,
-    /// Diverged gain-margin runs.
-    pub margin_diverged: u32,
+    /// Diverged gain-margin runs; `None` where they were not run (the tuner runs them only where they can
+    /// change its result, so the least violating trial of an infeasible law may have none).
+    pub margin_diverged: Option<u32>,
     /// The largest `high_frequency_effort`.
     pub effort: Option<f64>,
     /// Whether it met every constraint.

@@ -7,6 +7,7 @@ cycle, one training seed); scripts/check-recommend.sh runs the oracle check at a
 import dataclasses
 import json
 import statistics
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,7 +18,7 @@ from taskspace import sweeps
 from taskspace import tune as tuning
 from taskspace.__main__ import main
 from taskspace.logs import write_log
-from taskspace.recommend import base_friction, draw_twin, twin_condition
+from taskspace.recommend import LawScore, Recommendation, base_friction, draw_twin, twin_condition
 from taskspace.twin import Estimate, identify_twin
 from test_twin import excited_log, true_friction, within
 
@@ -236,3 +237,20 @@ def test_bad_logs_unknown_frames_and_other_joints_are_clear_errors(log_file, tmp
     assert "no such log" in capsys.readouterr().err
     assert cli(log_file, tmp_path / "out", "--condition", "sarcos") == 2
     assert "the twin's actuator is the identified first-order valve" in capsys.readouterr().err
+
+
+def test_a_law_ranked_first_for_not_diverging_says_so_not_a_negative_margin():
+    """The ranking puts the laws that diverged on no draw first; when the runner-up has the lower median but
+    diverged, the verdict says why the first is first instead of a margin 'better' by a negative amount."""
+    robust = LawScore("vel", "gains/vel.json", True, {}, scores=(0.030, 0.035, 0.040), diverged_draws=0, rank=1)
+    fragile = LawScore("vel-int", "gains/vel-int.json", True, {}, scores=(0.002, 0.003, 0.5), diverged_draws=1, rank=2)
+    rec = Recommendation(twin=None, condition={}, robot_urdf=Path("twin/robot.urdf"), rows=(robust, fragile),
+                         draw_seeds=(101, 102, 103), recommended="vel", runner_up="vel-int",
+                         margin=fragile.median - robust.median, significant=True, wins=1, settings={})
+    verdict = rec.verdict()
+    assert "diverged on no draw" in verdict and "vel-int has a median 32.000 mm lower" in verdict, verdict
+    assert "better than the runner-up" not in verdict, verdict
+    # ranked by the medians (neither diverged): the margin as before
+    calm = dataclasses.replace(fragile, scores=(0.036, 0.038, 0.05), diverged_draws=0)
+    rec = dataclasses.replace(rec, rows=(robust, calm), margin=calm.median - robust.median, significant=False, wins=3)
+    assert "3.000 mm better than the runner-up vel-int (not significant" in rec.verdict(), rec.verdict()

@@ -351,6 +351,15 @@ class Recommendation:
             text += f", although it diverged on {best.diverged_draws} draws (every feasible law did)"
         if self.runner_up is None:
             return text + "; no other law is feasible."
+        second = self.row(self.runner_up)
+        if second.diverged_draws and not best.diverged_draws:
+            # Ranked by robustness, not by the medians: the margin of the medians says nothing then.
+            lower = f"a median {_mm(-self.margin)} lower" if self.margin < 0 else f"a median {_mm(self.margin)} higher"
+            return (
+                f"{text}; ranked first as the best law that diverged on no draw: the runner-up {self.runner_up} has "
+                f"{lower} but diverged on {second.diverged_draws} of {len(second.scores)} draws (better than it on "
+                f"{self.wins} of {len(best.scores)} draws)."
+            )
         how = "significant" if self.significant else "not significant: the runner-up's median lies within its range"
         return (
             f"{text}; {_mm(self.margin)} better than the runner-up {self.runner_up} ({how}; better on {self.wins} of "

@@ -6,6 +6,7 @@ use std::ptr;
 
 use taskspace_c::*;
 use taskspace_controllers::{Gains, Law, StepInput, Task};
+use nalgebra::Vector3;
 use taskspace_dynamics::{Data, Model, ReferenceFrame};
 
 const OK: TaskspaceStatus = TaskspaceStatus::Ok;
@@ -311,6 +312,18 @@ fn a_step_with_the_callers_terms_is_the_rust_one() {
             let null_bias = TaskspaceDynamicsTerms { bias: ptr::null(), ..c_terms(&terms, None) };
             assert_eq!(taskspace_controller_step_with_terms(c, &i, &null_bias, tau.as_mut_ptr(), 7), TaskspaceStatus::NullPointer);
             assert!(message().contains("terms.bias is NULL"), "{}", message());
+            // given J̇ (row-major 3 x n), law 3's analytic J̇† is the Rust one's
+            let id = model.frame_id(frame).unwrap();
+            let mut data = Data::new(&model);
+            let jdot = taskspace_dynamics::point_jacobian_time_variation(&model, &mut data, &q, &v, id, &Vector3::zeros()).unwrap();
+            let jdot_rows = jdot.transpose().as_slice().to_vec();
+            assert_eq!(taskspace_controller_step_with_terms(c, &i, &c_terms(&terms, Some(&jdot_rows)), tau.as_mut_ptr(), 7), OK);
+            let mut hsu = Law::Hsu.build(model.clone(), Task::Position { frame: frame.into(), offset: [0.0; 3] }, Gains::default()).unwrap();
+            let mut expected = vec![0.0; 7];
+            hsu.step(&StepInput::new(&q, &v, &x_d, &xdot_d, &xddot_d, 0.002), &mut expected).unwrap();
+            let scale = 1.0 + expected.iter().fold(0.0f64, |a, t| a.max(t.abs()));
+            let err = tau.iter().zip(&expected).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            assert!(err <= 1e-10 * scale, "{file} hsu (analytic J̇†) with J̇: {tau:?} vs {expected:?}");
             taskspace_controller_free(c);
             taskspace_model_free(m);
         }

@@ -156,6 +156,48 @@ fn terms_that_differ_from_the_model_are_the_ones_used() {
 }
 
 #[test]
+fn the_metric_law_and_the_qp_follow_terms_that_differ_from_the_model() {
+    let (model, task) = (sarcos(), Task::default());
+    let s = &samples(&model, &task, 7, 1)[0];
+    let input = StepInput::new(&s.q, &s.v, &s.x_d, &s.xdot_d, &s.xddot_d, 0.002);
+    // a heavier arm (M and the bias forces x 1.3)
+    let mut heavier = terms_of(&model, &task, &s.q, &s.v);
+    heavier.mass.iter_mut().chain(heavier.bias.iter_mut()).for_each(|x| *x *= 1.3);
+    let change = |own: &[f64], given: &[f64]| own.iter().zip(given).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    let (mut own, mut given) = (vec![0.0; 7], vec![0.0; 7]);
+    for metric in [Metric::InverseInertia, Metric::InverseInertiaSquared, Metric::Identity] {
+        for nominal in [Nominal::Torque, Nominal::CompensatedTorque, Nominal::CompensatedAcceleration] {
+            let new = || MetricLaw::new(model.clone(), task.clone(), Gains::default(), metric, nominal).unwrap();
+            new().step(&input, &mut own).unwrap();
+            new().step(&input.with_terms(heavier.view()), &mut given).unwrap();
+            let by = change(&own, &given);
+            assert!(by > 1e-3, "metric {metric:?}, {nominal:?} ignored the caller's M and bias (changed by {by:e})");
+        }
+    }
+    // with torque limits the QP decides: its M and bias are the caller's
+    let mut tight = Limits::from_model(&model, 20.0);
+    tight.torque.iter_mut().for_each(|t| *t *= 0.2);
+    for law in [Law::Acc1, Law::Khatib, Law::Dyn2] {
+        let new = || Constrained::new(law, model.clone(), task.clone(), Gains::default(), tight.clone()).unwrap();
+        let mut bound = 0;
+        for s in &samples(&model, &task, 37, 6) {
+            let input = StepInput::new(&s.q, &s.v, &s.x_d, &s.xdot_d, &s.xddot_d, 0.002);
+            let mut heavier = terms_of(&model, &task, &s.q, &s.v);
+            heavier.mass.iter_mut().chain(heavier.bias.iter_mut()).for_each(|x| *x *= 1.3);
+            let (mut a, mut b) = (new(), new());
+            a.step(&input, &mut own).unwrap();
+            b.step(&input.with_terms(heavier.view()), &mut given).unwrap();
+            if a.was_constrained() && b.was_constrained() {
+                bound += 1;
+                let by = change(&own, &given);
+                assert!(by > 1e-3, "constrained {law:?} ignored the caller's M and bias (changed by {by:e})");
+            }
+        }
+        assert!(bound > 0, "constrained {law:?}: the limits bind at none of the states");
+    }
+}
+
+#[test]
 fn what_a_law_cannot_use_is_refused_and_bad_terms_are_named() {
     let (model, task) = (sarcos(), Task::default());
     let s = &samples(&model, &task, 9, 1)[0];

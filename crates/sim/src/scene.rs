@@ -26,7 +26,7 @@ use crate::robot::{Robot, BUNDLED_PREFIX};
 
 /// Path points per `/scene/task` path entity (a quarter second at the log's 100 Hz).
 pub(crate) const PATH_CHUNK: usize = 25;
-/// The colour of a visual without a material.
+/// The colour of a visual without a material's colour.
 const DEFAULT_COLOR: [f64; 4] = [0.75, 0.75, 0.78, 1.0];
 const SKELETON_COLOR: [f64; 4] = [0.95, 0.55, 0.15, 0.9];
 const DESIRED_COLOR: [f64; 4] = [0.2, 0.45, 0.95, 1.0];
@@ -185,7 +185,8 @@ fn add_visual(parts: &mut Parts, visual: &urdf_rs::Visual, materials: &[urdf_rs:
     let (xyz, rpy) = (visual.origin.xyz, visual.origin.rpy);
     let position = Vector3::new(xyz[0], xyz[1], xyz[2]);
     let rotation = UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]);
-    let c = material_color(visual.material.as_ref(), materials);
+    let material = material_color(visual.material.as_ref(), materials);
+    let c = material.unwrap_or(DEFAULT_COLOR);
     match &visual.geometry {
         urdf_rs::Geometry::Box { size } => parts.cubes.push(json!({
             "pose": pose(&position, &rotation),
@@ -204,7 +205,8 @@ fn add_visual(parts: &mut Parts, visual: &urdf_rs::Visual, materials: &[urdf_rs:
                 "pose": pose(&position, &rotation),
                 "scale": {"x": s[0], "y": s[1], "z": s[2]},
                 "color": color(c),
-                "override_color": visual.material.as_ref().is_some_and(|m| m.color.is_some()),
+                // the URDF's colour (inline or a named robot-level material) wins over the mesh's own
+                "override_color": material.is_some(),
                 "url": mesh_url(filename, directory),
                 "media_type": "",
                 "data": "",
@@ -213,11 +215,11 @@ fn add_visual(parts: &mut Parts, visual: &urdf_rs::Visual, materials: &[urdf_rs:
     }
 }
 
-/// The visual's colour: its material's, or that of the robot-level material it names, or [`DEFAULT_COLOR`].
-fn material_color(material: Option<&urdf_rs::Material>, materials: &[urdf_rs::Material]) -> [f64; 4] {
-    let Some(m) = material else { return DEFAULT_COLOR };
+/// The visual's colour: its material's, or that of the robot-level material it names; `None` without one.
+fn material_color(material: Option<&urdf_rs::Material>, materials: &[urdf_rs::Material]) -> Option<[f64; 4]> {
+    let m = material?;
     let named = || materials.iter().find(|r| r.name == m.name).and_then(|r| r.color.as_ref());
-    m.color.as_ref().or_else(named).map_or(DEFAULT_COLOR, |c| [c.rgba[0], c.rgba[1], c.rgba[2], c.rgba[3]])
+    m.color.as_ref().or_else(named).map(|c| [c.rgba[0], c.rgba[1], c.rgba[2], c.rgba[3]])
 }
 
 /// A mesh's URL for Foxglove (see the module documentation).

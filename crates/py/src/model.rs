@@ -170,7 +170,9 @@ impl PyModel {
 
     /// The same robot with rotor inertias (n,) (N m s²/rad, or kg for a prismatic joint; each finite and >= 0),
     /// added to M's diagonal as MuJoCo's joint `armature` and Pinocchio's `model.armature` are: `crba`, `rnea`,
-    /// `aba`, the energies and every controller and plant built from the model include them.
+    /// `aba`, the energies and every controller built from the model include them. A `Robot` (and so every
+    /// experiment and `Plant`) takes a model as its URDF gives it, since its results name it by the URDF's hash:
+    /// a model with rotor inertias (or another gravity) is refused there, saying so.
     fn with_armature(&self, armature: &Bound<'_, PyAny>) -> PyResult<Self> {
         let a = fixed_vector("Model.with_armature", "armature", armature, self.model.nv())?;
         let model = self.model.clone().with_armature(&a).map_err(|e| dynamics_error("Model.with_armature", &e))?;

@@ -4,6 +4,7 @@ friction, valve lag and delay against the true plant's, and the recommended law 
 best law tuned on the true plant itself (the oracle the pipeline never sees). Tiny budgets (one short figure-8
 cycle, one training seed); scripts/check-recommend.sh runs the oracle check at a real budget."""
 
+import copy
 import dataclasses
 import json
 import statistics
@@ -18,7 +19,7 @@ from taskspace import sweeps
 from taskspace import tune as tuning
 from taskspace.__main__ import main
 from taskspace.logs import write_log
-from taskspace.recommend import LawScore, Recommendation, base_friction, draw_twin, twin_condition
+from taskspace.recommend import LawScore, Recommendation, base_friction, draw_twin, simulable, twin_condition
 from taskspace.twin import Estimate, identify_twin
 from test_twin import excited_log, true_friction, within
 
@@ -246,7 +247,7 @@ def test_a_law_ranked_first_for_not_diverging_says_so_not_a_negative_margin():
     fragile = LawScore("vel-int", "gains/vel-int.json", True, {}, scores=(0.002, 0.003, 0.5), diverged_draws=1, rank=2)
     rec = Recommendation(twin=None, condition={}, robot_urdf=Path("twin/robot.urdf"), rows=(robust, fragile),
                          draw_seeds=(101, 102, 103), recommended="vel", runner_up="vel-int",
-                         margin=fragile.median - robust.median, significant=True, wins=1, settings={})
+                         margin=fragile.median - robust.median, significant=None, wins=1, settings={})
     verdict = rec.verdict()
     assert "diverged on no draw" in verdict and "vel-int has a median 32.000 mm lower" in verdict, verdict
     assert "better than the runner-up" not in verdict, verdict
@@ -254,3 +255,22 @@ def test_a_law_ranked_first_for_not_diverging_says_so_not_a_negative_margin():
     calm = dataclasses.replace(fragile, scores=(0.036, 0.038, 0.05), diverged_draws=0)
     rec = dataclasses.replace(rec, rows=(robust, calm), margin=calm.median - robust.median, significant=False, wins=3)
     assert "3.000 mm better than the runner-up vel-int (not significant" in rec.verdict(), rec.verdict()
+
+
+def test_an_identified_condition_is_made_one_the_simulator_runs():
+    """A real log's rate drifts by ppm and need not divide the plant's; an ideal source's round-off lag is below
+    one plant step: the twin's condition snaps, re-rates and zeroes them, saying so, and the simulator takes it."""
+    base = ts.condition("hydraulic")
+    drifted, notes = simulable({**base, "control_rate_hz": 999.997})
+    assert drifted["control_rate_hz"] == 1000.0 and drifted["plant"]["rate_hz"] == base["plant"]["rate_hz"]
+    assert notes == ["the log's rate of 999.997 Hz is taken as 1000 Hz"]
+    odd, notes = simulable({**base, "control_rate_hz": 333.0})
+    assert odd["plant"]["rate_hz"] == 7 * 333.0 and "7 steps per control period" in notes[0]
+    quick = copy.deepcopy(base)
+    quick["plant"]["valve_time_constant"] = 5e-5
+    ideal, notes = simulable(quick)
+    assert ideal["plant"]["valve_time_constant"] == 0.0 and "ideal torque source" in notes[0]
+    for cond in (drifted, odd, ideal):
+        run = ts.simulate("khatib", condition=cond, period=1.0, trajectory={"cycles": 1})
+        assert not run.metrics.diverged
+    assert simulable(base) == (base, [])

@@ -276,6 +276,11 @@ def test_bad_logs_are_errors_that_name_the_problem(arm_log):
     short = JointLog(arm_log.joint_names, arm_log.t[:50], arm_log.q[:50], source="short")
     with pytest.raises(ValueError, match="the log has 50 samples"):
         identify_sensors(short, arm)
+    single = JointLog(arm_log.joint_names, arm_log.t[:1], arm_log.q[:1], source="one sample")
+    with pytest.raises(ValueError, match="one sample: the twin's estimators need a log of at least 2 samples, it has 1"):
+        identify_sensors(single, arm)
+    with pytest.raises(ValueError, match="torque_limit_scale must be positive"):
+        identify_actuator(arm_log, arm, torque_limit_scale=0.0)
 
 
 def test_a_figure8_runs_mcap_log_shows_the_sensors_the_controller_saw(tmp_path):

@@ -32,7 +32,8 @@ is this function on the command line)::
 5. **Rank and recommend**: the feasible laws by (diverged on some draw, median); a law whose tuning met no
    constraint is listed as infeasible and never ranked. The recommendation is the first, with its margin over the
    runner-up (the difference of the medians); the margin is *not significant* when the runner-up's median lies
-   within the recommended law's range over the draws.
+   within the recommended law's range over the draws, and it has no significance (``None``) when the first law is
+   first for diverging on no draw where the runner-up did.
 
 Resumable: the tune journals replay finished trials, the held-out runs are a :func:`taskspace.sweep` streamed to
 a file that a rerun skips, and the draws are seeded, so a rerun of the same command runs only what is missing.
@@ -41,7 +42,8 @@ Executor-aware: ``executor`` and ``max_workers`` go to every tuning and to the h
 What the directory holds (:data:`FILES`): ``twin/condition.json`` (a complete condition:
 ``ts.condition(json.load(f))`` and ``recommend --condition FILE`` read it), ``twin/robot.urdf``,
 ``twin/estimate.json`` (every identified value, standard error and flag; an infinite standard error is ``null``),
-``gains/<law>.json`` (gains files of :mod:`taskspace.gains_file`, tuned for the twin's robot),
+``gains/<law>.json`` (gains files of :mod:`taskspace.gains_file`, tuned for the twin's robot: they load with
+``twin/robot.urdf``, not with the nominal URDF, another file; the gains themselves are in ``recommendation.json``),
 ``recommendation.json`` (the ranked table and the settings), ``report.md`` with ``ranking.png`` and
 ``twin.png``, and the work to resume from: ``journals/<law>.jsonl``, ``heldout/draw-<seed>.urdf`` and
 ``heldout/runs.csv``.
@@ -117,16 +119,57 @@ def _base_condition(base: Union[str, Mapping[str, Any]]) -> dict:
     return cond
 
 
-def twin_condition(twin: TwinEstimate, base: Union[str, Mapping[str, Any]] = "hydraulic") -> dict:
+def twin_condition(twin: TwinEstimate, base: Union[str, Mapping[str, Any]] = "hydraulic", notes: Optional[list] = None) -> dict:
     """The twin's simulator condition: ``base`` (a preset name or a condition dict with the valve actuator) with
     the identified numbers (:meth:`TwinEstimate.condition_overrides`), ``friction_scale`` 1 and no
-    ``friction_floor`` (the per-joint friction is in the twin's URDF, :func:`friction_urdf`), named ``twin``."""
+    ``friction_floor`` (the per-joint friction is in the twin's URDF, :func:`friction_urdf`), named ``twin``, and
+    its rates made ones the simulator runs (:func:`simulable`; what that changed is appended to ``notes``)."""
     cond = _base_condition(base)
     overrides = twin.condition_overrides()
     plant = {**overrides["plant"], "friction_scale": 1.0, "friction_floor": None}
     merged = _condition(cond, {"control_rate_hz": overrides["control_rate_hz"], "plant": plant, "sensors": overrides["sensors"]})
     merged["name"] = TWIN_CONDITION_NAME
+    merged, changed = simulable(merged)
+    if notes is not None:
+        notes.extend(changed)
     return _condition(merged, {})
+
+
+#: A log's rate within this fraction of a whole number of hertz is that number (a real arm's clock drifts by ppm).
+RATE_SNAP = 1e-4
+
+
+def simulable(cond: dict) -> tuple:
+    """``(condition, notes)``: ``cond`` with what the simulator needs of an identified condition, and a note for
+    each change. The control rate within :data:`RATE_SNAP` of a whole number of hertz becomes it (a log's mean
+    step carries its clock's drift); the plant rate becomes the smallest whole multiple of the control rate at or
+    above the base's (the plant steps a whole number of times per control period); and a valve time constant
+    shorter than one plant step is 0 (RK4 refuses a lag below its step; a lag that short is an ideal torque source
+    at the control rate, as a round-off decay of an ideal log gives)."""
+    cond = copy.deepcopy(cond)
+    notes = []
+    rate = float(cond["control_rate_hz"])
+    whole = round(rate)
+    if whole > 0 and rate != whole and abs(rate - whole) <= RATE_SNAP * rate:
+        notes.append(f"the log's rate of {rate!r} Hz is taken as {whole} Hz")
+        cond["control_rate_hz"] = rate = float(whole)
+    plant = cond["plant"]
+    base_rate = float(plant["rate_hz"])
+    steps = max(1, math.ceil(base_rate / rate - 1e-9))
+    if abs(base_rate / rate - round(base_rate / rate)) > 1e-9 or base_rate < rate:
+        plant["rate_hz"] = steps * rate
+        notes.append(
+            f"the plant runs at {plant['rate_hz']:.6g} Hz, {steps} steps per control period of the log's {rate:.6g} Hz "
+            f"(the base's {base_rate:.6g} Hz is no whole multiple of it)"
+        )
+    lag = plant.get("valve_time_constant", 0.0)
+    if 0.0 < lag < 1.0 / plant["rate_hz"]:
+        plant["valve_time_constant"] = 0.0
+        notes.append(
+            f"the identified valve lag {1e3 * lag:.3g} ms is shorter than one plant step ({1e3 / plant['rate_hz']:.3g} ms): "
+            "the twin's actuator is an ideal torque source"
+        )
+    return cond, notes
 
 
 def base_friction(robot, base: Union[str, Mapping[str, Any]]) -> dict:
@@ -178,7 +221,8 @@ def friction_urdf(urdf: str, friction: Mapping[str, Mapping[str, float]]) -> str
 
 def draw_twin(twin: TwinEstimate, robot, base: Union[str, Mapping[str, Any]], seed: int) -> tuple:
     """One held-out twin, ``(condition, friction)``: the twin (:func:`twin_condition`, :func:`twin_friction`) with
-    every determined number drawn from ``N(value, std_error)``, clipped at 0, by a generator seeded with ``seed``:
+    every determined number drawn from ``N(value, std_error)``, clipped at 0 (a valve lag below one plant step at
+    0, as :func:`simulable` does), by a generator seeded with ``seed``:
     the valve time constant, the position and velocity noise, the delay (in whole periods) and each joint's
     viscous and Coulomb friction. What the log did not determine stays at the base's value; what it determines
     exactly (the control rate, the ADC, the velocity filter) stays as identified."""
@@ -191,7 +235,9 @@ def draw_twin(twin: TwinEstimate, robot, base: Union[str, Mapping[str, Any]], se
         return max(0.0, float(rng.normal(estimate.value, spread)))
 
     if twin.actuator is not None and twin.actuator.time_constant.determined:
-        cond["plant"]["valve_time_constant"] = drawn(twin.actuator.time_constant)
+        lag = drawn(twin.actuator.time_constant)
+        # a draw below one plant step is the ideal source the twin has at such a lag (simulable)
+        cond["plant"]["valve_time_constant"] = lag if lag >= 1.0 / cond["plant"]["rate_hz"] else 0.0
     if twin.sensors.q_noise_std.determined:
         cond["sensors"]["q_noise_std"] = drawn(twin.sensors.q_noise_std)
     if twin.sensors.velocity == "sensor" and twin.sensors.v_noise_std.determined:
@@ -306,7 +352,8 @@ class Recommendation:
     #: The rank-2 law and the margin (m, its median minus the recommended one's); ``None`` without a runner-up.
     runner_up: Optional[str]
     margin: Optional[float]
-    #: Whether the runner-up's median lies outside the recommended law's range over the draws.
+    #: Whether the runner-up's median lies outside the recommended law's range over the draws; ``None`` without a
+    #: runner-up, or when the recommended law is first for diverging on no draw where the runner-up did.
     significant: Optional[bool]
     #: On how many draws the recommended law scores lower than the runner-up (the same draws for both).
     wins: Optional[int]
@@ -448,8 +495,10 @@ def recommend(
     say("identifying the twin")
     if not isinstance(log, JointLog):
         log = read_log(log, robot=robot)
-    twin = identify_twin(log, robot, replicates=replicates)
-    cond = twin_condition(twin, base)
+    torque_limit_scale = _base_condition(base)["plant"]["torque_limit_scale"]
+    twin = identify_twin(log, robot, torque_limit_scale=torque_limit_scale, replicates=replicates)
+    condition_notes: list = []
+    cond = twin_condition(twin, base, condition_notes)
     twin_dir = out / "twin"
     twin_dir.mkdir(parents=True, exist_ok=True)
     urdf_path = (twin_dir / "robot.urdf").resolve()
@@ -526,12 +575,15 @@ def recommend(
             second = rows[1]
             runner_up = second.law
             margin = second.median - best.median
-            significant = not (best.low <= second.median <= best.high)
             wins = sum(a < b for a, b in zip(best.scores, second.scores))
+            # first for not diverging where the runner-up did: the medians' margin is no measure of it then
+            by_medians = not (second.diverged_draws and not best.diverged_draws)
+            significant = not (best.low <= second.median <= best.high) if by_medians else None
     own_warnings = [
         "The twin's inertias are the nominal URDF's: the Python bindings have no inertial regressor, so the "
         "identification fits no mass, centre of mass or inertia, and an inertial error of the model is in the "
         "identified friction and in the base condition's controller model error.",
+        *[f"The twin's condition: {note}." for note in condition_notes],
     ]
     own_warnings += [f"{r.law}: no trial met the constraints; it is not ranked ({r.summary})" for r in rows if not r.feasible]
     own_warnings += [
@@ -704,7 +756,8 @@ def _write_report(rec: Recommendation, robot, base: dict) -> None:
         "```python",
         "import json, taskspace as ts",
         f"twin = ts.Robot(ts.Model.from_urdf('twin/robot.urdf'), {robot.task_frame!r}, {list(map(float, robot.rest))}, {list(map(float, robot.task_offset))})",
-        "ts.simulate(LAW, robot=twin, condition=ts.condition(json.load(open('twin/condition.json'))), gains='gains/LAW.json')",
+        "ts.simulate(LAW, robot=twin, condition=ts.condition(json.load(open('twin/condition.json'))), gains='gains/LAW.json',",
+        f"            trajectory={json.dumps(s['trajectory'], allow_nan=False)})  # the plane the laws were tuned in",
         "```",
         "",
     ]

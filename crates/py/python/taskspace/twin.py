@@ -271,12 +271,14 @@ def identify_twin(
     *,
     coulomb_smoothing: float = DEFAULT_COULOMB_SMOOTHING,
     max_delay_samples: int = 10,
+    torque_limit_scale: float = 1.0,
     replicates: int = 200,
     seed: int = 0,
 ) -> TwinEstimate:
     """Runs every estimator on ``log`` with ``robot``'s nominal model (a :class:`Robot` or :class:`Model`): the
     sensors, the delay, the friction with the motion aligned by the delay (none when the delay is not determined),
-    the actuator. A part whose signal the log
+    the actuator (its command saturated at ``torque_limit_scale`` x the effort limits, the plant's). A part whose
+    signal the log
     lacks (no ``tau``: no friction and no delay; no ``tau_cmd``: no actuator) is ``None`` with the reason in
     ``not_identified`` and a :class:`TwinWarning`; any other problem with the log is an error."""
     model = _model_of(robot)
@@ -299,7 +301,7 @@ def identify_twin(
             missing = "commanded" if log.tau_cmd is None else "measured"
             not_identified["actuator"] = f"{log.source}: no {missing} torque: the actuator cannot be identified"
         else:
-            actuator = identify_actuator(log, model, **options)
+            actuator = identify_actuator(log, model, torque_limit_scale=torque_limit_scale, **options)
         for why in dict.fromkeys(not_identified.values()):
             warnings.warn(why, TwinWarning, stacklevel=2)
     for w in caught:
@@ -386,7 +388,7 @@ def identify_friction(
     return FrictionEstimate(tuple(joints), float(coulomb_smoothing), d)
 
 
-def identify_actuator(log: JointLog, robot, *, replicates: int = 200, seed: int = 0) -> ActuatorEstimate:
+def identify_actuator(log: JointLog, robot, *, torque_limit_scale: float = 1.0, replicates: int = 200, seed: int = 0) -> ActuatorEstimate:
     """The valve time constant T_v from the commanded and the delivered torque.
 
     The plant's valve is ``τ̇ = (c - τ) / T_v`` under the command ``c = sat(τ_cmd)`` (clamped at the effort limits)
@@ -395,7 +397,7 @@ def identify_actuator(log: JointLog, robot, *, replicates: int = 200, seed: int 
     c_j[k]`` over every joint j and sample, with one ``a`` for the arm (the plant has one T_v) and a gain ``g_j =
     β_j / (1 - a)`` per joint (1 for the valve, below 1 for an actuator that delivers less than commanded);
     ``T_v = -dt / ln a`` (0 for ``a <= 0``: an ideal torque source). The saturation is the model's effort limits
-    (the plant's ``torque_limit_scale`` 1). Standard error: block bootstrap (module documentation).
+    times ``torque_limit_scale`` (the plant's, default 1). Standard error: block bootstrap (module documentation).
 
     For another actuator the fit is the *equivalent* first-order lag over the log's band, which is mostly the
     band of the arm's motion, and ``relative_misfit`` says how far from first order the actuator is; above
@@ -409,7 +411,9 @@ def identify_actuator(log: JointLog, robot, *, replicates: int = 200, seed: int 
     command = log.require("tau_cmd", "the actuator cannot be identified")
     tau = log.require("tau", "the actuator cannot be identified (it needs the delivered torque)")
     dt = _sample_period(log)
-    effort = np.asarray(model.effort_limits)
+    if not torque_limit_scale > 0.0:
+        raise ValueError(f"identify_actuator: torque_limit_scale must be positive (infinite: no saturation), got {torque_limit_scale!r}")
+    effort = np.asarray(model.effort_limits) * torque_limit_scale
     held = np.clip(command, -effort, effort)[:-1]
     n_rows, n = held.shape
     # One row per sample and joint: τ_j[k+1] on [τ_j[k], c_j[k] in the joint's own column].
@@ -602,6 +606,8 @@ def _checked_log(log: JointLog, model) -> None:
 
 def _sample_period(log: JointLog) -> float:
     """The log's uniform sample period; an error naming the first sample off it by more than 0.1 %."""
+    if len(log.t) < 2:
+        raise ValueError(f"{log.source}: the twin's estimators need a log of at least 2 samples, it has {len(log.t)}")
     steps = np.diff(log.t)
     typical = float(np.median(steps))
     off = np.abs(steps - typical) > 1e-3 * typical

@@ -18,8 +18,8 @@ from conftest import MODELS
 from taskspace import sweeps
 from taskspace import tune as tuning
 from taskspace.__main__ import main
-from taskspace.logs import write_log
-from taskspace.recommend import LawScore, Recommendation, base_friction, draw_twin, simulable, twin_condition
+from taskspace.logs import read_log, write_log
+from taskspace.recommend import LawScore, Recommendation, base_friction, draw_twin, simulable, twin_condition, twin_misfits
 from taskspace.twin import Estimate, identify_twin
 from test_twin import excited_log, true_friction, within
 
@@ -126,6 +126,8 @@ def test_the_command_writes_the_twin_the_gains_and_a_report_ranking_every_law(ru
     for name in ("twin/condition.json", "twin/robot.urdf", "twin/estimate.json", "recommendation.json", "report.md", "ranking.png", "twin.png"):
         assert (run / name).stat().st_size > 0, name
     result = json.loads((run / "recommendation.json").read_text())
+    # the true plant's valve is a first-order lag: its twin reproduces the log, so the verdict stands
+    assert result["unreliable"] == [] and result["verdict"].startswith("Recommended: ")
     rows = {r["law"]: r for r in result["rows"]}
     assert sorted(rows) == sorted(ts.LAWS)
     for law, r in rows.items():
@@ -251,6 +253,9 @@ def test_a_law_ranked_first_for_not_diverging_says_so_not_a_negative_margin():
     verdict = rec.verdict()
     assert "diverged on no draw" in verdict and "vel-int has a median 32.000 mm lower" in verdict, verdict
     assert "better than the runner-up" not in verdict, verdict
+    # a twin that does not reproduce its log says so first, whatever its numbers
+    doubtful = dataclasses.replace(rec, unreliable=("the twin's actuator leaves 94% unexplained",))
+    assert doubtful.verdict() == f"Unreliable (the twin's actuator leaves 94% unexplained): {verdict}"
     # ranked by the medians (neither diverged): the margin as before
     calm = dataclasses.replace(fragile, scores=(0.036, 0.038, 0.05), diverged_draws=0)
     rec = dataclasses.replace(rec, rows=(robust, calm), margin=calm.median - robust.median, significant=False, wins=3)
@@ -274,3 +279,11 @@ def test_an_identified_condition_is_made_one_the_simulator_runs():
         run = ts.simulate("khatib", condition=cond, period=1.0, trajectory={"cycles": 1})
         assert not run.metrics.diverged
     assert simulable(base) == (base, [])
+
+
+def test_a_twin_whose_actuator_is_no_first_order_lag_is_unreliable(log_file):
+    twin = identify_twin(read_log(log_file, robot=ARM), ARM)
+    assert twin_misfits(twin) == ()
+    servo = dataclasses.replace(twin, actuator=dataclasses.replace(twin.actuator, relative_misfit=0.94))
+    (why,) = twin_misfits(servo)
+    assert "94% of the delivered torque's changes unexplained" in why

@@ -33,7 +33,8 @@ is this function on the command line)::
    constraint is listed as infeasible and never ranked. The recommendation is the first, with its margin over the
    runner-up (the difference of the medians); the margin is *not significant* when the runner-up's median lies
    within the recommended law's range over the draws, and it has no significance (``None``) when the first law is
-   first for diverging on no draw where the runner-up did.
+   first for diverging on no draw where the runner-up did. A twin that does not reproduce its log (an actuator
+   that is no first-order lag, :func:`twin_misfits`) makes the verdict *unreliable*, said first.
 
 Resumable: the tune journals replay finished trials, the held-out runs are a :func:`taskspace.sweep` streamed to
 a file that a rerun skips, and the draws are seeded, so a rerun of the same command runs only what is missing.
@@ -67,7 +68,7 @@ import numpy as np
 from . import _native
 from .logs import JointLog, read_log
 from .sim import PAPER_PERIODS, Robot, _condition, _robot_arg, default_gains, experiment_config
-from .twin import Estimate, TwinEstimate, identify_twin
+from .twin import MAX_FIRST_ORDER_MISFIT, Estimate, TwinEstimate, identify_twin
 
 __all__ = [
     "FILES",
@@ -133,6 +134,20 @@ def twin_condition(twin: TwinEstimate, base: Union[str, Mapping[str, Any]] = "hy
     if notes is not None:
         notes.extend(changed)
     return _condition(merged, {})
+
+
+def twin_misfits(twin: TwinEstimate) -> tuple:
+    """Where the twin does not reproduce its log: an actuator that is no first-order lag (the fit leaves more than
+    :data:`taskspace.twin.MAX_FIRST_ORDER_MISFIT` of the delivered torque's changes unexplained, as the hydraulic
+    servo of ``sarcos`` does): the twin's valve is then only an equivalent, and its laws' errors need not be the
+    arm's."""
+    a = twin.actuator
+    if a is not None and a.relative_misfit > MAX_FIRST_ORDER_MISFIT:
+        return (
+            f"the twin's first-order actuator leaves {a.relative_misfit:.0%} of the delivered torque's changes "
+            "unexplained, so the twin's errors need not be the arm's",
+        )
+    return ()
 
 
 #: A log's rate within this fraction of a whole number of hertz is that number (a real arm's clock drifts by ppm).
@@ -362,6 +377,9 @@ class Recommendation:
     #: The identification's warnings, then the pipeline's own.
     warnings: tuple = ()
     out: Path = Path(".")
+    #: Why the twin does not reproduce the log where it does not (:func:`twin_misfits`); a recommendation made on
+    #: such a twin is marked unreliable in its verdict, whatever its numbers.
+    unreliable: tuple = ()
 
     def row(self, law: str) -> LawScore:
         name = _native.law_name(str(law))
@@ -389,9 +407,15 @@ class Recommendation:
         return [f"{k} ({v:.2g})" for k, v in row.binding.items()]
 
     def verdict(self) -> str:
-        """One sentence: the recommended law, its margin over the runner-up and whether it is significant."""
+        """One sentence: the recommended law, its margin over the runner-up and whether it is significant, marked
+        ``Unreliable (why)`` first when the twin does not reproduce its log (:attr:`unreliable`)."""
         if self.recommended is None:
             return "No law met the tuning's constraints on the twin: nothing is recommended."
+        if self.unreliable:
+            return f"Unreliable ({'; '.join(self.unreliable)}): " + self._ranked_verdict()
+        return self._ranked_verdict()
+
+    def _ranked_verdict(self) -> str:
         best = self.row(self.recommended)
         text = f"Recommended: {self.recommended}, expected RMS task error {_mm(best.median)} ({_mm(best.low)} to {_mm(best.high)} over {len(best.scores)} draws)"
         if best.diverged_draws:
@@ -422,6 +446,7 @@ class Recommendation:
             "wins": self.wins,
             "draw_seeds": list(self.draw_seeds),
             "verdict": self.verdict(),
+            "unreliable": list(self.unreliable),
             "rows": [r.to_dict() for r in self.rows],
             "settings": self.settings,
             "warnings": list(self.warnings),
@@ -626,6 +651,7 @@ def recommend(
         settings=settings,
         warnings=tuple(twin.warnings) + tuple(own_warnings),
         out=out,
+        unreliable=twin_misfits(twin),
     )
     _write(out / "recommendation.json", json.dumps(recommendation.to_dict(), indent=1, allow_nan=False) + "\n")
     say("writing the report")

@@ -250,9 +250,7 @@ def draw_twin(twin: TwinEstimate, robot, base: Union[str, Mapping[str, Any]], se
         return max(0.0, float(rng.normal(estimate.value, spread)))
 
     if twin.actuator is not None and twin.actuator.time_constant.determined:
-        lag = drawn(twin.actuator.time_constant)
-        # a draw below one plant step is the ideal source the twin has at such a lag (simulable)
-        cond["plant"]["valve_time_constant"] = lag if lag >= 1.0 / cond["plant"]["rate_hz"] else 0.0
+        cond["plant"]["valve_time_constant"] = drawn(twin.actuator.time_constant)
     if twin.sensors.q_noise_std.determined:
         cond["sensors"]["q_noise_std"] = drawn(twin.sensors.q_noise_std)
     if twin.sensors.velocity == "sensor" and twin.sensors.v_noise_std.determined:
@@ -267,7 +265,8 @@ def draw_twin(twin: TwinEstimate, robot, base: Union[str, Mapping[str, Any]], se
                 friction[j.joint]["damping"] = drawn(j.viscous)
             if j.coulomb.determined:
                 friction[j.joint]["friction"] = drawn(j.coulomb)
-    return _condition(cond, {}), friction
+    # a lag drawn below one plant step is the ideal source the twin has at such a lag
+    return _condition(simulable(cond)[0], {}), friction
 
 
 def estimate_to_dict(twin: TwinEstimate) -> dict:
@@ -520,8 +519,7 @@ def recommend(
     say("identifying the twin")
     if not isinstance(log, JointLog):
         log = read_log(log, robot=robot)
-    torque_limit_scale = _base_condition(base)["plant"]["torque_limit_scale"]
-    twin = identify_twin(log, robot, torque_limit_scale=torque_limit_scale, replicates=replicates)
+    twin = identify_twin(log, robot, torque_limit_scale=base["plant"]["torque_limit_scale"], replicates=replicates)
     condition_notes: list = []
     cond = twin_condition(twin, base, condition_notes)
     twin_dir = out / "twin"

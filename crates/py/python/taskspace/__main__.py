@@ -335,12 +335,18 @@ def _tune(args) -> None:
             )
             results.append(result)
             print(result.summary())
-            write_gains_file(args.out, results, robot, urdf=args.urdf if args.urdf is not None else f"bundled:{args.robot or 'sarcos'}")
+            write_gains_file(args.out, results, robot, urdf=_robot_source(args))
     finally:
         if client is not None:
             client.close()
     elapsed = time.perf_counter() - started
     print(f"gains written to {args.out} ({len(laws)} laws, {elapsed:.0f} s)", file=sys.stderr)
+
+
+def _robot_source(args) -> str:
+    """Where the command's robot came from, as a gains file or a recommendation records it: the URDF given, or
+    the bundled arm (the default one without --robot)."""
+    return args.urdf if args.urdf is not None else f"bundled:{args.robot or 'sarcos'}"
 
 
 def _recommend(args) -> None:
@@ -372,7 +378,7 @@ def _recommend(args) -> None:
             replicates=args.replicates,
             executor=executor,
             max_workers=args.workers,
-            robot_label=args.urdf if args.urdf is not None else f"bundled:{args.robot or 'sarcos'}",
+            robot_label=_robot_source(args),
             progress=say,
         )
     finally:

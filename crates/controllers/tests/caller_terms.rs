@@ -43,6 +43,13 @@ fn terms_of(model: &Model, task: &Task, q: &[f64], v: &[f64]) -> Owned {
     }
 }
 
+/// The terms of a heavier arm than `model`: its M and bias forces x 1.3, the task kinematics as they are.
+fn heavier_terms(model: &Model, task: &Task, q: &[f64], v: &[f64]) -> Owned {
+    let mut terms = terms_of(model, task, q, v);
+    terms.mass.iter_mut().chain(terms.bias.iter_mut()).for_each(|x| *x *= 1.3);
+    terms
+}
+
 impl Owned {
     fn view(&self) -> DynamicsTerms<'_> {
         DynamicsTerms { mass_matrix: &self.mass, bias: &self.bias, x: &self.x, jacobian: &self.jac, jdot_qdot: &self.jdot_v, jdot: Some(&self.jdot) }
@@ -137,9 +144,8 @@ fn terms_that_differ_from_the_model_are_the_ones_used() {
         let mut c = build(law, &model, &task, &Gains::default());
         let mut own = vec![0.0; 7];
         c.step(&input, &mut own).unwrap();
-        // a heavier arm (M and the bias forces x 1.3): every law's torque follows it
-        let mut heavier = terms_of(&model, &task, &s.q, &s.v);
-        heavier.mass.iter_mut().chain(heavier.bias.iter_mut()).for_each(|x| *x *= 1.3);
+        // a heavier arm: every law's torque follows it
+        let heavier = heavier_terms(&model, &task, &s.q, &s.v);
         c.reset();
         let mut tau = vec![0.0; 7];
         c.step(&input.with_terms(heavier.view()), &mut tau).unwrap();
@@ -160,9 +166,7 @@ fn the_metric_law_and_the_qp_follow_terms_that_differ_from_the_model() {
     let (model, task) = (sarcos(), Task::default());
     let s = &samples(&model, &task, 7, 1)[0];
     let input = StepInput::new(&s.q, &s.v, &s.x_d, &s.xdot_d, &s.xddot_d, 0.002);
-    // a heavier arm (M and the bias forces x 1.3)
-    let mut heavier = terms_of(&model, &task, &s.q, &s.v);
-    heavier.mass.iter_mut().chain(heavier.bias.iter_mut()).for_each(|x| *x *= 1.3);
+    let heavier = heavier_terms(&model, &task, &s.q, &s.v);
     let change = |own: &[f64], given: &[f64]| own.iter().zip(given).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
     let (mut own, mut given) = (vec![0.0; 7], vec![0.0; 7]);
     for metric in [Metric::InverseInertia, Metric::InverseInertiaSquared, Metric::Identity] {
@@ -182,8 +186,7 @@ fn the_metric_law_and_the_qp_follow_terms_that_differ_from_the_model() {
         let mut bound = 0;
         for s in &samples(&model, &task, 37, 6) {
             let input = StepInput::new(&s.q, &s.v, &s.x_d, &s.xdot_d, &s.xddot_d, 0.002);
-            let mut heavier = terms_of(&model, &task, &s.q, &s.v);
-            heavier.mass.iter_mut().chain(heavier.bias.iter_mut()).for_each(|x| *x *= 1.3);
+            let heavier = heavier_terms(&model, &task, &s.q, &s.v);
             let (mut a, mut b) = (new(), new());
             a.step(&input, &mut own).unwrap();
             b.step(&input.with_terms(heavier.view()), &mut given).unwrap();

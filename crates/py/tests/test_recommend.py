@@ -20,7 +20,7 @@ from taskspace import tune as tuning
 from taskspace.__main__ import main
 from taskspace.logs import read_log, write_log
 from taskspace.recommend import LawScore, Recommendation, base_friction, draw_twin, simulable, twin_condition, twin_misfits
-from taskspace.twin import Estimate, identify_twin
+from taskspace.twin import Estimate, identify_twin, plant_rate
 from test_twin import excited_log, true_friction, within
 
 pytest.importorskip("optuna")
@@ -47,6 +47,24 @@ def true_plant(seed):
         "hydraulic",
         plant={"valve_time_constant": truth["valve"], "friction_scale": truth["friction_scale"]},
         sensors={"q_noise_std": truth["q_noise"], "v_noise_std": truth["v_noise"], "delay_periods": truth["delay"]},
+    )
+    return condition, truth
+
+
+def true_hydraulic_plant(seed):
+    """A random true hydraulic plant (the ``sarcos`` condition with a random servo bandwidth, friction scale, sensor
+    noise and delay), and its parameters."""
+    rng = np.random.default_rng(seed)
+    truth = dict(
+        bandwidth_hz=float(rng.uniform(15.0, 50.0)),
+        friction_scale=float(rng.uniform(0.8, 2.0)),
+        q_noise=float(rng.uniform(3e-5, 2e-4)),
+        delay=int(rng.integers(0, 4)),
+    )
+    condition = ts.condition(
+        "sarcos",
+        plant={"actuator": {"kind": "hydraulic", "torque_bandwidth_hz": truth["bandwidth_hz"]}, "friction_scale": truth["friction_scale"]},
+        sensors={"q_noise_std": truth["q_noise"], "delay_periods": truth["delay"]},
     )
     return condition, truth
 
@@ -238,8 +256,6 @@ def test_bad_logs_unknown_frames_and_other_joints_are_clear_errors(log_file, tmp
     assert "the log's joints are not the robot's" in err and "panda_joint1" in err
     assert cli(tmp_path / "missing.csv", tmp_path / "out") == 2
     assert "no such log" in capsys.readouterr().err
-    assert cli(log_file, tmp_path / "out", "--condition", "sarcos") == 2
-    assert "the twin's actuator is the identified first-order valve" in capsys.readouterr().err
 
 
 def test_a_law_ranked_first_for_not_diverging_says_so_not_a_negative_margin():
@@ -283,7 +299,52 @@ def test_an_identified_condition_is_made_one_the_simulator_runs():
 
 def test_a_twin_whose_actuator_is_no_first_order_lag_is_unreliable(log_file):
     twin = identify_twin(read_log(log_file, robot=ARM), ARM)
-    assert twin_misfits(twin) == ()
+    assert twin_misfits(twin) == () and twin.actuator_kind == "valve" and twin.hydraulic is None
     servo = dataclasses.replace(twin, actuator=dataclasses.replace(twin.actuator, relative_misfit=0.94))
     (why,) = twin_misfits(servo)
     assert "94% of the delivered torque's changes unexplained" in why
+
+
+@pytest.fixture(scope="module")
+def hydraulic_twin():
+    condition, truth = true_hydraulic_plant(29)
+    log = excited_log(ARM, condition, seconds=2.0)
+    with pytest.warns(ts.twin.TwinWarning, match="not a first-order lag"):
+        return identify_twin(log, ARM, replicates=50), truth
+
+
+def test_a_hydraulic_log_gets_a_hydraulic_twin_at_its_bandwidth_whatever_the_base(hydraulic_twin):
+    twin, truth = hydraulic_twin
+    h = twin.hydraulic
+    print(f"true {truth}; identified {h.bandwidth_hz}, replay misfit {h.replay_misfit:.3f} (first-order {h.first_order_replay_misfit:.3f}), window {h.window}")
+    assert twin.actuator_kind == "hydraulic" and twin_misfits(twin) == ()
+    assert within(h.bandwidth_hz.value, truth["bandwidth_hz"], 0.05) and 0.0 < h.bandwidth_hz.std_error < 0.1 * h.bandwidth_hz.value
+    assert h.replay_misfit < 0.5 * h.first_order_replay_misfit
+    for base in ("hydraulic", "sarcos", "ideal"):
+        cond = twin_condition(twin, base)
+        assert cond["plant"]["actuator"] == {**ts.condition("sarcos")["plant"]["actuator"], "torque_bandwidth_hz": h.bandwidth_hz.value}
+        assert cond["plant"]["valve_time_constant"] == 0.0 and cond["sensors"]["delay_periods"] == truth["delay"]
+    # a servo that replays its log badly makes the verdict unreliable
+    (why,) = twin_misfits(dataclasses.replace(twin, hydraulic=dataclasses.replace(h, replay_misfit=0.31)))
+    assert "leaves 31% of the torque an ideal source would" in why
+    # and a valve twin on a hydraulic base gets the valve, not the base's servo
+    valve = dataclasses.replace(twin, hydraulic=None)
+    cond = twin_condition(valve, "sarcos")
+    assert cond["plant"]["actuator"] == {"kind": "valve"} and cond["plant"]["valve_time_constant"] == twin.actuator.time_constant.value
+
+
+def test_hydraulic_draws_spread_the_bandwidth(hydraulic_twin):
+    twin, _ = hydraulic_twin
+    h = twin.hydraulic.bandwidth_hz
+    drawn = [draw_twin(twin, ARM, "hydraulic", s)[0]["plant"]["actuator"]["torque_bandwidth_hz"] for s in (101, 102, 103)]
+    assert len(set(drawn)) == 3 and all(abs(f - h.value) < 5 * h.std_error for f in drawn)
+    assert all(draw_twin(twin, ARM, "hydraulic", 101)[0]["plant"]["valve_time_constant"] == 0.0 for _ in range(1))
+
+
+def test_the_twins_plant_rate_is_a_multiple_of_the_logs_and_the_servos():
+    assert plant_rate(2000.0, 500.0, 2000.0) == 2000.0
+    assert plant_rate(2000.0, 300.0) == 2100.0
+    assert plant_rate(2000.0, 400.0, 2000.0) == 2000.0
+    assert plant_rate(2000.0, 600.0, 2000.0) == 6000.0
+    with pytest.raises(ValueError, match="no plant rate of up to .* steps per control period"):
+        plant_rate(2000.0, 333.3, 2000.0)

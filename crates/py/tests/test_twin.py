@@ -15,6 +15,7 @@ from taskspace.twin import (
     identify_actuator,
     identify_delay,
     identify_friction,
+    identify_hydraulic,
     identify_sensors,
     identify_twin,
 )
@@ -193,6 +194,34 @@ def test_the_sarcos_arms_twin_says_its_servo_is_not_a_first_order_lag_and_has_th
     assert twin.delay.determined and twin.delay.samples == 1
     viscous, coulomb = true_friction(arm.model, 1.0)
     check_friction(twin.friction, viscous, coulomb, rel=0.1, abs_viscous=0.002, abs_coulomb=0.002)
+    # What the servo is: replayed against the log, the preset's 30 Hz servo reproduces it, the valve does not.
+    h = twin.hydraulic
+    print(f"hydraulic {h.bandwidth_hz}, replay misfit {h.replay_misfit:.3f}, first-order {h.first_order_replay_misfit:.3f}, window {h.window}")
+    assert twin.actuator_kind == "hydraulic" and within(h.bandwidth_hz.value, 30.0, 0.05)
+    assert h.replay_misfit < 0.1 < 0.5 < h.first_order_replay_misfit
+    assert twin.condition_overrides()["plant"]["actuator"]["torque_bandwidth_hz"] == h.bandwidth_hz.value
+
+
+def test_the_hydraulic_servos_bandwidth_comes_from_a_pandas_log_and_a_still_arm_shows_none():
+    panda = ts.Robot.bundled("panda")
+    condition = ts.condition("sarcos", plant={"actuator": {"kind": "hydraulic", "torque_bandwidth_hz": 40.0}})
+    log = excited_log(panda, condition, seconds=2.0)
+    first_order = identify_actuator(log, panda)
+    h = identify_hydraulic(log, panda, first_order=first_order, delay_samples=1, replicates=50)
+    print(f"hydraulic {h.bandwidth_hz}, replay misfit {h.replay_misfit:.3f}, first-order {h.first_order_replay_misfit:.3f}, window {h.window}")
+    assert within(h.bandwidth_hz.value, 40.0, 0.05) and h.bandwidth_hz.determined and h.config["kind"] == "hydraulic"
+    assert h.replay_misfit < 0.1 and h.first_order_replay_misfit > 0.4
+    # another 30 Hz servo numbers (a slower spool) are the caller's to give: the fit keeps them and finds another bandwidth
+    other = identify_hydraulic(log, panda, hydraulic={"spool_frequency_hz": 60.0}, delay_samples=1, replicates=50)
+    assert other.config["spool_frequency_hz"] == 60.0 and other.bandwidth_hz.value != h.bandwidth_hz.value
+    assert other.replay_misfit > h.replay_misfit
+    with pytest.raises(ValueError, match="plant rate 1700.0 Hz must be a whole multiple of the log.s 500 Hz"):
+        identify_hydraulic(log, panda, plant_rate_hz=1700.0)
+    rest = np.asarray(panda.rest)
+    still = excited_log(panda, condition, seconds=1.5, motion=lambda t: (rest, 0.0 * rest, 0.0 * rest))
+    with pytest.warns(TwinWarning, match="hydraulic actuator: no joint moves"):
+        none = identify_hydraulic(still, panda, replicates=50)
+    assert not none.bandwidth_hz.determined and math.isinf(none.bandwidth_hz.std_error)
 
 
 def test_a_log_of_the_default_arms_run_gives_its_valve_lag():

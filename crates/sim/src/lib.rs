@@ -58,7 +58,7 @@ pub mod sensor;
 pub mod table;
 pub mod trajectory;
 
-pub use actuator::{ActuatorConfig, HydraulicConfig, HydraulicSignals, ServoDesign};
+pub use actuator::{replay_actuator, ActuatorConfig, HydraulicConfig, HydraulicSignals, RecordedRun, ServoDesign};
 pub use characterisation::{characterise, BenchConfig, Characterisation, Load};
 pub use condition::{Condition, ControllerModel, Engine};
 pub use contact::{ContactMetrics, Obstacle, Push};

@@ -10,8 +10,10 @@ is this function on the command line)::
 
 1. **Identify**: the log, read in the robot's joint order, goes to :func:`taskspace.twin.identify_twin`.
 2. **The twin** (:func:`twin_condition`, :func:`twin_friction`, :func:`friction_urdf`): a base condition (default
-   ``hydraulic``: the valve, its preset's sensors and the controller's inertial model error) with the
-   identified valve time constant, sensor noise, ADC, velocity filter, delay and control rate
+   ``hydraulic``: its preset's sensors and the controller's inertial model error) with the identified actuator
+   (the first-order valve's time constant, or, for a log that is no first-order lag, the hydraulic servo of
+   ``sarcos`` at its identified bandwidth, whichever replays the log better: :attr:`TwinEstimate.actuator_kind`;
+   it replaces the base's actuator), sensor noise, ADC, velocity filter, delay and control rate
    (:meth:`TwinEstimate.condition_overrides`), and the robot's URDF with each joint's identified friction written
    into its ``<dynamics damping friction>``. The plant's friction is ``friction_scale x max(URDF, friction_floor)``
    per joint (``PlantConfig::joint_friction``), so the twin's condition has ``friction_scale`` 1 and no floor: the
@@ -34,7 +36,8 @@ is this function on the command line)::
    runner-up (the difference of the medians); the margin is *not significant* when the runner-up's median lies
    within the recommended law's range over the draws, and it has no significance (``None``) when the first law is
    first for diverging on no draw where the runner-up did. A twin that does not reproduce its log (an actuator
-   that is no first-order lag, :func:`twin_misfits`) makes the verdict *unreliable*, said first.
+   that neither the first-order valve nor the hydraulic servo replays, :func:`twin_misfits`) makes the verdict
+   *unreliable*, said first.
 
 Resumable: the tune journals replay finished trials, the held-out runs are a :func:`taskspace.sweep` streamed to
 a file that a rerun skips, and the draws are seeded, so a rerun of the same command runs only what is missing.
@@ -68,7 +71,7 @@ import numpy as np
 from . import _native
 from .logs import JointLog, read_log
 from .sim import PAPER_PERIODS, Robot, _condition, _robot_arg, default_gains, experiment_config
-from .twin import MAX_FIRST_ORDER_MISFIT, Estimate, TwinEstimate, identify_twin
+from .twin import MAX_FIRST_ORDER_MISFIT, MAX_REPLAY_MISFIT, Estimate, TwinEstimate, identify_twin, plant_rate, snapped_rate
 
 __all__ = [
     "FILES",
@@ -108,27 +111,19 @@ TWIN_CONDITION_NAME = "twin"
 # --- the twin ----------------------------------------------------------------------------------------------------
 
 
-def _base_condition(base: Union[str, Mapping[str, Any]]) -> dict:
-    """The base condition, refused unless its actuator is the first-order valve the twin's lag is fitted as."""
-    cond = _condition(base, {})
-    kind = cond["plant"]["actuator"]["kind"]
-    if kind != "valve":
-        raise _native.TaskspaceError(
-            f"recommend: the base condition {cond['name']!r} has the {kind!r} actuator; the twin's actuator is the "
-            "identified first-order valve, so the base must be a condition with the valve (ideal, hydraulic, ...)"
-        )
-    return cond
-
-
 def twin_condition(twin: TwinEstimate, base: Union[str, Mapping[str, Any]] = "hydraulic", notes: Optional[list] = None) -> dict:
-    """The twin's simulator condition: ``base`` (a preset name or a condition dict with the valve actuator) with
-    the identified numbers (:meth:`TwinEstimate.condition_overrides`), ``friction_scale`` 1 and no
-    ``friction_floor`` (the per-joint friction is in the twin's URDF, :func:`friction_urdf`), named ``twin``, and
-    its rates made ones the simulator runs (:func:`simulable`; what that changed is appended to ``notes``)."""
-    cond = _base_condition(base)
+    """The twin's simulator condition: ``base`` (a preset name or a condition dict) with the identified numbers
+    (:meth:`TwinEstimate.condition_overrides`; the identified actuator, the first-order valve or the hydraulic
+    servo, replaces the base's whatever it is), ``friction_scale`` 1 and no ``friction_floor`` (the per-joint
+    friction is in the twin's URDF, :func:`friction_urdf`), named ``twin``, and its rates made ones the simulator
+    runs (:func:`simulable`; what that changed is appended to ``notes``)."""
     overrides = twin.condition_overrides()
     plant = {**overrides["plant"], "friction_scale": 1.0, "friction_floor": None}
-    merged = _condition(cond, {"control_rate_hz": overrides["control_rate_hz"], "plant": plant, "sensors": overrides["sensors"]})
+    actuator = plant.pop("actuator", None)
+    merged = _condition(base, {"control_rate_hz": overrides["control_rate_hz"], "sensors": overrides["sensors"]})
+    merged["plant"].update(plant)
+    if actuator is not None:
+        merged["plant"]["actuator"] = actuator
     merged["name"] = TWIN_CONDITION_NAME
     merged, changed = simulable(merged)
     if notes is not None:
@@ -137,21 +132,25 @@ def twin_condition(twin: TwinEstimate, base: Union[str, Mapping[str, Any]] = "hy
 
 
 def twin_misfits(twin: TwinEstimate) -> tuple:
-    """Where the twin does not reproduce its log: an actuator that is no first-order lag (the fit leaves more than
-    :data:`taskspace.twin.MAX_FIRST_ORDER_MISFIT` of the delivered torque's changes unexplained, as the hydraulic
-    servo of ``sarcos`` does): the twin's valve is then only an equivalent, and its laws' errors need not be the
-    arm's."""
-    a = twin.actuator
+    """Where the twin does not reproduce its log, so that its laws' errors need not be the arm's: a hydraulic
+    twin (:attr:`TwinEstimate.actuator_kind`) whose servo, replayed against the log, leaves more than
+    :data:`taskspace.twin.MAX_REPLAY_MISFIT` of the torque an ideal source would; a valve twin whose first-order
+    fit leaves more than :data:`taskspace.twin.MAX_FIRST_ORDER_MISFIT` of the delivered torque's changes
+    unexplained (an actuator that is neither: the valve is then only an equivalent)."""
+    h, a = twin.hydraulic, twin.actuator
+    if twin.actuator_kind == "hydraulic":
+        if h.replay_misfit > MAX_REPLAY_MISFIT:
+            return (
+                f"the twin's hydraulic servo, replayed against the log, leaves {h.replay_misfit:.0%} of the torque an "
+                "ideal source would, so the twin's errors need not be the arm's",
+            )
+        return ()
     if a is not None and a.relative_misfit > MAX_FIRST_ORDER_MISFIT:
         return (
             f"the twin's first-order actuator leaves {a.relative_misfit:.0%} of the delivered torque's changes "
             "unexplained, so the twin's errors need not be the arm's",
         )
     return ()
-
-
-#: A log's rate within this fraction of a whole number of hertz is that number (a real arm's clock drifts by ppm).
-RATE_SNAP = 1e-4
 
 
 def simulable(cond: dict) -> tuple:
@@ -164,18 +163,19 @@ def simulable(cond: dict) -> tuple:
     cond = copy.deepcopy(cond)
     notes = []
     rate = float(cond["control_rate_hz"])
-    whole = round(rate)
-    if whole > 0 and rate != whole and abs(rate - whole) <= RATE_SNAP * rate:
-        notes.append(f"the log's rate of {rate!r} Hz is taken as {whole} Hz")
-        cond["control_rate_hz"] = rate = float(whole)
+    if snapped_rate(rate) != rate:
+        notes.append(f"the log's rate of {rate!r} Hz is taken as {snapped_rate(rate):.0f} Hz")
+        cond["control_rate_hz"] = rate = snapped_rate(rate)
     plant = cond["plant"]
     base_rate = float(plant["rate_hz"])
-    steps = max(1, math.ceil(base_rate / rate - 1e-9))
-    if abs(base_rate / rate - round(base_rate / rate)) > 1e-9 or base_rate < rate:
-        plant["rate_hz"] = steps * rate
+    servo = plant["actuator"].get("servo_rate_hz") if plant["actuator"]["kind"] == "hydraulic" else None
+    rate_hz = plant_rate(base_rate, rate, servo)
+    if rate_hz != base_rate:
+        plant["rate_hz"] = rate_hz
+        also = f" and of the servo's {servo:.6g} Hz" if servo else ""
         notes.append(
-            f"the plant runs at {plant['rate_hz']:.6g} Hz, {steps} steps per control period of the log's {rate:.6g} Hz "
-            f"(the base's {base_rate:.6g} Hz is no whole multiple of it)"
+            f"the plant runs at {rate_hz:.6g} Hz, {round(rate_hz / rate)} steps per control period of the log's "
+            f"{rate:.6g} Hz (the base's {base_rate:.6g} Hz is no whole multiple of it{also})"
         )
     lag = plant.get("valve_time_constant", 0.0)
     if 0.0 < lag < 1.0 / plant["rate_hz"]:
@@ -238,7 +238,8 @@ def draw_twin(twin: TwinEstimate, robot, base: Union[str, Mapping[str, Any]], se
     """One held-out twin, ``(condition, friction)``: the twin (:func:`twin_condition`, :func:`twin_friction`) with
     every determined number drawn from ``N(value, std_error)``, clipped at 0 (a valve lag below one plant step at
     0, as :func:`simulable` does), by a generator seeded with ``seed``:
-    the valve time constant, the position and velocity noise, the delay (in whole periods) and each joint's
+    the valve time constant or the hydraulic servo's bandwidth (at least 1 Hz, and one its design accepts), the
+    position and velocity noise, the delay (in whole periods) and each joint's
     viscous and Coulomb friction. What the log did not determine stays at the base's value; what it determines
     exactly (the control rate, the ADC, the velocity filter) stays as identified."""
     rng = np.random.default_rng(seed)
@@ -249,7 +250,16 @@ def draw_twin(twin: TwinEstimate, robot, base: Union[str, Mapping[str, Any]], se
         spread = estimate.std_error if math.isfinite(estimate.std_error) else 0.0
         return max(0.0, float(rng.normal(estimate.value, spread)))
 
-    if twin.actuator is not None and twin.actuator.time_constant.determined:
+    if twin.actuator_kind == "hydraulic":
+        # a drawn bandwidth the servo's design refuses (beyond its spool) is drawn again, at most 100 times
+        for _ in range(100):
+            cond["plant"]["actuator"]["torque_bandwidth_hz"] = max(1.0, drawn(twin.hydraulic.bandwidth_hz))
+            try:
+                _condition(cond, {})
+                break
+            except _native.TaskspaceError:
+                continue
+    elif twin.actuator is not None and twin.actuator.time_constant.determined:
         cond["plant"]["valve_time_constant"] = drawn(twin.actuator.time_constant)
     if twin.sensors.q_noise_std.determined:
         cond["sensors"]["q_noise_std"] = drawn(twin.sensors.q_noise_std)
@@ -491,7 +501,7 @@ def recommend(
     say = progress or (lambda stage: None)
     robot = _robot_arg("recommend", robot)
     out = Path(out)
-    base = _base_condition(_condition_arg(condition))
+    base = _condition(_condition_arg(condition), {})
     names = tuning.laws_arg(laws)
     if isinstance(heldout_draws, bool) or not isinstance(heldout_draws, int) or heldout_draws < 1:
         raise _native.TaskspaceError(f"recommend: heldout_draws must be a positive integer, got {heldout_draws!r}")
@@ -519,7 +529,15 @@ def recommend(
     say("identifying the twin")
     if not isinstance(log, JointLog):
         log = read_log(log, robot=robot)
-    twin = identify_twin(log, robot, torque_limit_scale=base["plant"]["torque_limit_scale"], replicates=replicates)
+    base_plant = base["plant"]
+    twin = identify_twin(
+        log,
+        robot,
+        torque_limit_scale=base_plant["torque_limit_scale"],
+        base_plant_rate_hz=base_plant["rate_hz"],
+        hydraulic=base_plant["actuator"] if base_plant["actuator"]["kind"] == "hydraulic" else None,
+        replicates=replicates,
+    )
     condition_notes: list = []
     cond = twin_condition(twin, base, condition_notes)
     twin_dir = out / "twin"
@@ -792,15 +810,29 @@ def _parameter_rows(twin: TwinEstimate, robot, base: dict) -> list:
     """``(name, value, std error, determined, base value)`` of every identified number, as text."""
 
     def est(name, e: Optional[Estimate], at_base, unit_scale=1.0, fmt="{:.4g}"):
+        base_text = fmt.format(at_base * unit_scale) if math.isfinite(at_base) else "-"
         if e is None:
-            return (name, "-", "-", "not identified", fmt.format(at_base * unit_scale))
+            return (name, "-", "-", "not identified", base_text)
         se = fmt.format(e.std_error * unit_scale) if math.isfinite(e.std_error) else "inf"
         det = "yes" if e.determined else f"no: {e.reason}"
-        return (name, fmt.format(e.value * unit_scale), se, det, fmt.format(at_base * unit_scale))
+        return (name, fmt.format(e.value * unit_scale), se, det, base_text)
 
     plant, sensors = base["plant"], base["sensors"]
+    at_base_bandwidth = plant["actuator"]["torque_bandwidth_hz"] if plant["actuator"]["kind"] == "hydraulic" else math.nan
     rows = [
         est("valve time constant T_v (ms)", None if twin.actuator is None else twin.actuator.time_constant, plant["valve_time_constant"], 1e3),
+    ]
+    if twin.hydraulic is not None:
+        h = twin.hydraulic
+        rows.append(est("hydraulic servo bandwidth f_b (Hz)", h.bandwidth_hz, at_base_bandwidth))
+        rows.append((
+            "actuator replay misfit: servo / first-order valve",
+            f"{h.replay_misfit:.3g} / {h.first_order_replay_misfit:.3g}",
+            "-",
+            f"the twin's actuator: {twin.actuator_kind}",
+            "-",
+        ))
+    rows += [
         est("position noise σ_q (rad)", twin.sensors.q_noise_std, sensors["q_noise_std"]),
     ]
     if twin.sensors.velocity == "sensor":

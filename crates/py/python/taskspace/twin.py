@@ -22,6 +22,8 @@ part                      model                                                 
 ========================  ===============================================================  ==========================
 friction (per joint)      ``τ - RNEA(q, q̇, q̈) = b q̇ + f_c tanh(q̇ / v_s)``                 :func:`identify_friction`
 actuator                  ``τ[k+1] = c[k] + (τ[k] - c[k]) e^{-dt/T_v}``, ``c = sat(τ_cmd)``  :func:`identify_actuator`
+hydraulic actuator        the servo of ``sarcos`` (spool, pressures, torque loop of design     :func:`identify_hydraulic`
+                          bandwidth ``f_b``), replayed against the logged command and motion
 sensors                   ``q_m = q + n_q`` (``n_q ~ N(0, σ_q²)``), quantised by an ADC;     :func:`identify_sensors`
                           ``v_m = q̇ + n_v``, or filtered differences of ``q_m``
 delay                     the logged ``q`` is the measurement ``delay_periods`` samples old  :func:`identify_delay`
@@ -52,21 +54,24 @@ Conventions shared by the estimators:
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Optional
+from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
 from . import _native
 from .logs import JointLog
+from .sim import _condition
 
 __all__ = [
     "ActuatorEstimate",
     "DelayEstimate",
     "Estimate",
     "FrictionEstimate",
+    "HydraulicEstimate",
     "JointFrictionEstimate",
     "SensorEstimate",
     "TwinEstimate",
@@ -74,6 +79,7 @@ __all__ = [
     "identify_actuator",
     "identify_delay",
     "identify_friction",
+    "identify_hydraulic",
     "identify_sensors",
     "identify_twin",
 ]
@@ -91,6 +97,15 @@ MIN_EACH_DIRECTION_FRACTION = 0.02
 #: Above this relative one-step misfit the actuator is not a first-order lag (the simulator's own valve leaves 1e-12,
 #: the hydraulic servo of ``sarcos`` 0.8): its T_v is only an equivalent, with a warning.
 MAX_FIRST_ORDER_MISFIT = 0.05
+#: The design bandwidths (Hz, ``HydraulicConfig.torque_bandwidth_hz``) among which :func:`identify_hydraulic` searches,
+#: log-spaced 8 % apart; a bandwidth the servo's design refuses (beyond what its spool and sampling allow) drops out.
+HYDRAULIC_BANDWIDTHS_HZ = tuple(float(f) for f in np.geomspace(5.0, 150.0, 45))
+#: The smoothing windows (s) of the logged motion among which :func:`identify_hydraulic` keeps the one that replays best.
+HYDRAULIC_SMOOTHING_WINDOWS = (0.04, 0.08, 0.16, 0.32)
+#: Above this replay misfit (the RMS of the replayed minus the logged torque over the RMS of the command minus the
+#: logged torque, what an ideal torque source leaves) the twin's actuator does not reproduce its log. The
+#: simulator's own servo, replayed from its noisy, delayed, smoothed log at its bandwidth, leaves 0.05-0.06.
+MAX_REPLAY_MISFIT = 0.2
 #: The delay is determined when at least this fraction of the bootstrap replicates pick the same lag.
 MIN_DELAY_AGREEMENT = 0.9
 #: Residual of the filtered-difference equation of the velocity, relative to the velocity's changes, below which the
@@ -173,6 +188,25 @@ class ActuatorEstimate:
 
 
 @dataclass(frozen=True)
+class HydraulicEstimate:
+    """The actuator as the simulator's electro-hydraulic servo (:func:`identify_hydraulic`): its design bandwidth
+    ``bandwidth_hz`` (``HydraulicConfig.torque_bandwidth_hz``, the blocked joint's -3 dB frequency), fitted with
+    every other number of ``config`` (the ``plant.actuator`` JSON, the identified bandwidth in it) as assumed.
+    ``replay_misfit`` is what the servo at that bandwidth leaves of the log's torque when replayed against the
+    logged commands and motion, and ``first_order_replay_misfit`` what the identified first-order valve leaves
+    in the same replay (both relative to the RMS of command minus delivered torque, what an ideal torque source
+    leaves); the twin takes the servo when it leaves less. ``window`` is the smoothing window of the motion that
+    replayed best (s), ``samples`` the rows replayed."""
+
+    bandwidth_hz: Estimate
+    config: dict
+    replay_misfit: float
+    first_order_replay_misfit: float
+    window: float
+    samples: int
+
+
+@dataclass(frozen=True)
 class SensorEstimate:
     """What the joint sensors add (:func:`identify_sensors`).
 
@@ -219,6 +253,17 @@ class TwinEstimate:
     delay: Optional[DelayEstimate]
     not_identified: dict
     warnings: tuple
+    hydraulic: Optional[HydraulicEstimate] = None
+
+    @property
+    def actuator_kind(self) -> str:
+        """The twin's actuator: ``"hydraulic"`` (the servo of :attr:`hydraulic`) when its bandwidth is determined
+        and its replay leaves less of the log's torque than the first-order valve's, else ``"valve"`` (the
+        first-order valve of :attr:`actuator`, or the base's actuator when that is not identified either)."""
+        h = self.hydraulic
+        if h is not None and h.bandwidth_hz.determined and not h.replay_misfit >= h.first_order_replay_misfit:
+            return "hydraulic"
+        return "valve"
 
     def condition_overrides(self) -> dict:
         """The identified numbers in the field names of the simulator's condition JSON (``control_rate_hz``,
@@ -228,10 +273,14 @@ class TwinEstimate:
         Friction is per joint in :meth:`joint_friction`: the plant's configuration has only one ``friction_scale``
         of the URDF's ``<dynamics damping friction>``. The twin's actuator is the first-order valve, so the base must
         be a condition with it (``ideal``, ``hydraulic``): the simulator refuses a valve lag with the hydraulic
-        servo of ``sarcos``."""
+        servo of ``sarcos``. When :attr:`actuator_kind` is ``"hydraulic"``, ``plant.actuator`` is the servo's JSON
+        with the identified bandwidth and ``valve_time_constant`` 0 instead (the whole ``actuator`` replaces the
+        base's: set it, do not merge it)."""
         plant: dict = {}
-        if self.actuator is not None and self.actuator.time_constant.determined:
-            plant["valve_time_constant"] = self.actuator.time_constant.value
+        if self.actuator_kind == "hydraulic":
+            plant.update(actuator=dict(self.hydraulic.config), valve_time_constant=0.0)
+        elif self.actuator is not None and self.actuator.time_constant.determined:
+            plant.update(actuator={"kind": "valve"}, valve_time_constant=self.actuator.time_constant.value)
         if self.friction is not None:
             plant["coulomb_smoothing"] = self.friction.coulomb_smoothing
         s = self.sensors
@@ -272,12 +321,19 @@ def identify_twin(
     coulomb_smoothing: float = DEFAULT_COULOMB_SMOOTHING,
     max_delay_samples: int = 10,
     torque_limit_scale: float = 1.0,
+    base_plant_rate_hz: float = 2000.0,
+    hydraulic: Optional[Mapping[str, Any]] = None,
     replicates: int = 200,
     seed: int = 0,
 ) -> TwinEstimate:
     """Runs every estimator on ``log`` with ``robot``'s nominal model (a :class:`Robot` or :class:`Model`): the
     sensors, the delay, the friction with the motion aligned by the delay (none when the delay is not determined),
-    the actuator (its command saturated at ``torque_limit_scale`` x the effort limits, the plant's). A part whose
+    the actuator (its command saturated at ``torque_limit_scale`` x the effort limits, the plant's) as the
+    first-order valve and, when that is no first-order lag (misfit above :data:`MAX_FIRST_ORDER_MISFIT`), as the
+    hydraulic servo (:func:`identify_hydraulic`, with ``hydraulic``'s other numbers, default the ``sarcos``
+    preset's, replayed at the :func:`plant_rate` the twin will run at from ``base_plant_rate_hz``, the base
+    condition's; the twin takes the one that reproduces the log better,
+    :attr:`TwinEstimate.actuator_kind`). A part whose
     signal the log
     lacks (no ``tau``: no friction and no delay; no ``tau_cmd``: no actuator) is ``None`` with the reason in
     ``not_identified`` and a :class:`TwinWarning`; any other problem with the log is an error."""
@@ -289,7 +345,8 @@ def identify_twin(
         warnings.simplefilter("always", TwinWarning)
         options = dict(replicates=replicates, seed=seed)
         sensors = identify_sensors(log, model, **options)
-        delay = friction = actuator = None
+        delay = friction = actuator = servo = None
+        lag = 0
         if log.tau is None:
             why = f"{log.source}: no measured torque: friction and the delay cannot be identified"
             not_identified.update(friction=why, delay=why)
@@ -302,6 +359,18 @@ def identify_twin(
             not_identified["actuator"] = f"{log.source}: no {missing} torque: the actuator cannot be identified"
         else:
             actuator = identify_actuator(log, model, torque_limit_scale=torque_limit_scale, **options)
+            if actuator.relative_misfit > MAX_FIRST_ORDER_MISFIT:
+                servo_rate = (hydraulic or {}).get("servo_rate_hz", _condition("sarcos", {})["plant"]["actuator"]["servo_rate_hz"])
+                servo = identify_hydraulic(
+                    log,
+                    model,
+                    first_order=actuator,
+                    hydraulic=hydraulic,
+                    plant_rate_hz=plant_rate(base_plant_rate_hz, snapped_rate(1.0 / _sample_period(log)), servo_rate),
+                    torque_limit_scale=torque_limit_scale,
+                    delay_samples=max(0, lag),
+                    **options,
+                )
         for why in dict.fromkeys(not_identified.values()):
             warnings.warn(why, TwinWarning, stacklevel=2)
     for w in caught:
@@ -317,6 +386,7 @@ def identify_twin(
         delay=delay,
         not_identified=not_identified,
         warnings=tuple(issued),
+        hydraulic=servo,
     )
 
 
@@ -451,6 +521,168 @@ def identify_actuator(log: JointLog, robot, *, torque_limit_scale: float = 1.0, 
     return ActuatorEstimate(estimate, tuple(float(g) for g in gain), misfit, len(target))
 
 
+def identify_hydraulic(
+    log: JointLog,
+    robot,
+    *,
+    first_order: Optional[ActuatorEstimate] = None,
+    hydraulic: Optional[Mapping[str, Any]] = None,
+    plant_rate_hz: float = 2000.0,
+    torque_limit_scale: float = 1.0,
+    delay_samples: int = 0,
+    windows: Sequence[float] = HYDRAULIC_SMOOTHING_WINDOWS,
+    replicates: int = 200,
+    seed: int = 0,
+) -> HydraulicEstimate:
+    """The design bandwidth of the simulator's electro-hydraulic servo (crates/sim/src/actuator/hydraulic.rs) that
+    reproduces the log's delivered torque.
+
+    The servo's torque is no closed-form function of the command: its spool, its chamber pressures and their
+    volumes follow the joint's motion, and the oil column turns the load flow ``D q̇`` into torque. So the fit
+    *replays* the servo against the log (Rust ``replay_actuator``): the logged commands, saturated at
+    ``torque_limit_scale`` x the effort limits and held over each period, drive it while the joints move as the
+    log says, at the plant rate ``plant_rate_hz`` (a whole multiple of the log's), from its steady state
+    delivering the first logged torque. The motion is the Savitzky-Golay smoother's ``q``, ``q̇`` (quartic),
+    aligned by ``delay_samples``. The position matters as much as the speed: the oil column turns a position
+    error δ into a torque error of its stiffness times δ, so the smoother must average the sensor noise away, and
+    how long a window that takes depends on the motion (on a 2 s excitation with the ``sarcos`` sensors 20 ms
+    leaves 0.13-0.22 of the torque and 80 ms 0.05; on the default arm's 4 s figure-8, 80 ms leaves 0.24 and
+    160 ms 0.15). So every window of ``windows`` the log is long enough for (17 windows) is fitted and the one
+    whose replay leaves the least is kept (``window`` of the result).
+
+    The cost of a bandwidth is the sum over the joints that move (faster than ``MOVING_SPEED_IN_SMOOTHING_WIDTHS``
+    Coulomb widths at ``MIN_MOVING_FRACTION`` of the samples, as for friction: a still joint shows the servo only
+    through noise) of the squared replay residual divided by the joint's command-minus-delivered mean square (so
+    light joints count as much as heavy ones; ``replay_misfit`` is its root mean); its minimum over :data:`HYDRAULIC_BANDWIDTHS_HZ` is refined by a parabola in ``log f`` through its
+    neighbours. Uncertainty: the minimum chosen again on each block-bootstrap replicate of the per-block costs
+    (module documentation), at the kept window.
+
+    Every other number of the servo is ``hydraulic``'s (the ``plant.actuator`` JSON of a hydraulic condition;
+    default the ``sarcos`` preset's): commanded and delivered torque show the closed loop's bandwidth, not the
+    spool, the supply pressure or the bulk modulus apart. ``first_order``, the identified valve
+    (:func:`identify_actuator`), is replayed on the same rows for ``first_order_replay_misfit``.
+
+    Undetermined, with a :class:`TwinWarning`, when the command never changes, when the best bandwidth is at an
+    end of the searched range or when the servo's design refuses every bandwidth; an error when the plant rate is
+    no whole multiple of the log's."""
+    model = _model_of(robot)
+    _checked_log(log, model)
+    command = log.require("tau_cmd", "the actuator cannot be identified")
+    tau = log.require("tau", "the actuator cannot be identified (it needs the delivered torque)")
+    dt = _sample_period(log)
+    steps = round(plant_rate_hz * dt)
+    if not (steps >= 1 and abs(plant_rate_hz * dt - steps) <= 1e-3 * steps):
+        raise ValueError(
+            f"identify_hydraulic: the plant rate {plant_rate_hz!r} Hz must be a whole multiple of the log's "
+            f"{1.0 / dt:.6g} Hz (the replay steps a whole number of times per sample)"
+        )
+    delay = int(delay_samples)
+    if delay < 0:
+        raise ValueError(f"identify_hydraulic: delay_samples must be >= 0, got {delay_samples!r}")
+    if not windows or not all(w > 0.0 for w in windows):
+        raise ValueError(f"identify_hydraulic: windows must be positive durations (s), got {windows!r}")
+    assumed = dict(_condition("sarcos", {})["plant"]["actuator"])
+    assumed.update(hydraulic or {})
+    assumed["kind"] = "hydraulic"
+    period = steps / plant_rate_hz
+    effort = np.asarray(model.effort_limits) * torque_limit_scale
+    grid = np.log(HYDRAULIC_BANDWIDTHS_HZ)
+
+    def fit(window: float) -> dict:
+        """The replays at every bandwidth with the motion smoothed over ``window``: the per-block costs and the
+        rows' commands, logged torque and scale."""
+        width = _window_samples(window, dt, order=4)
+        half = width // 2
+        q, v = (_savitzky_golay(log.q, width, 4, k, dt)[delay:] for k in (0, 1))
+        rows = len(q)
+        held = np.ascontiguousarray(np.clip(command, -effort, effort)[half : half + rows])
+        logged = tau[half : half + rows]
+        # a joint counts where it moves (as for friction): a still joint's torque shows the servo only through noise
+        moving_speed = MOVING_SPEED_IN_SMOOTHING_WIDTHS * DEFAULT_COULOMB_SMOOTHING
+        moving = np.count_nonzero(np.abs(v) > moving_speed, axis=0) >= max(20, MIN_MOVING_FRACTION * rows)
+        gap = np.mean((logged - held) ** 2, axis=0)
+        scale = np.where(moving & (gap > 0.0), gap, np.inf)
+
+        def replay(bandwidth: float) -> Optional[np.ndarray]:
+            actuator = {**assumed, "torque_bandwidth_hz": bandwidth}
+            plant = {"rate_hz": plant_rate_hz, "torque_limit_scale": torque_limit_scale, "valve_time_constant": 0.0, "actuator": actuator}
+            condition = _condition({"name": "replay", "control_rate_hz": 1.0 / period, "plant": plant}, {})
+            try:
+                return _native.replay_actuator(model, json.dumps(condition), period, q, v, held, logged[0].copy())
+            except _native.TaskspaceError as e:
+                if "is beyond what the" in str(e):
+                    return None
+                raise
+
+        blocks = _blocks(rows, width)
+        cost = np.full((blocks.max() + 1, len(grid)), np.inf)
+        for i, f in enumerate(HYDRAULIC_BANDWIDTHS_HZ):
+            replayed = replay(f)
+            if replayed is not None:
+                cost[:, i] = np.bincount(blocks, np.sum((replayed - logged) ** 2 / scale, axis=1), len(cost))
+        total = cost.sum(axis=0)
+        best, inside = _parabola_minimum(grid, total)
+        at_best = replay(math.exp(best)) if math.isfinite(best) else None
+        misfit = math.inf if at_best is None or not moving.any() else float(np.sqrt(np.mean(((at_best - logged) ** 2 / scale)[:, moving])))
+        return dict(window=window, cost=cost, best=best, inside=inside, misfit=misfit, held=held, logged=logged, scale=scale, moving=moving)
+
+    # a window the log is too short for (the bootstrap's 8 blocks of 2 windows) is left out, unless it is the shortest
+    windows = sorted(float(w) for w in windows)
+    usable = [w for w in windows if len(log.t) - delay >= 17 * _window_samples(w, dt, order=4)] or windows[:1]
+    fits = [fit(w) for w in usable]
+    kept = min(fits, key=lambda f: f["misfit"])
+    best, cost = kept["best"], kept["cost"]
+    bandwidth = math.exp(best) if math.isfinite(best) else math.nan
+    why = ""
+    if not kept["moving"].any():
+        why = f"no joint moves faster than {MOVING_SPEED_IN_SMOOTHING_WIDTHS * DEFAULT_COULOMB_SMOOTHING:g} rad/s at {MIN_MOVING_FRACTION:.0%} of the samples"
+    elif not np.any(np.isfinite(cost)):
+        why = f"the servo's design refuses every bandwidth of {HYDRAULIC_BANDWIDTHS_HZ[0]:g}-{HYDRAULIC_BANDWIDTHS_HZ[-1]:g} Hz"
+    elif not np.any(np.diff(command, axis=0) != 0.0):
+        why = "the commanded torque never changes, so no bandwidth can show"
+    elif not kept["inside"]:
+        why = f"the best bandwidth, {bandwidth:.3g} Hz, is at an end of the searched or designable range"
+    if why:
+        warnings.warn(f"{log.source}: hydraulic actuator: {why}", TwinWarning, stacklevel=2)
+        estimate = Estimate.undetermined(bandwidth, why)
+    else:
+        draws = _bootstrap_counts(len(cost), replicates, seed) @ np.where(np.isfinite(cost), cost, 0.0)
+        draws[:, ~np.all(np.isfinite(cost), axis=0)] = np.inf
+        estimate = Estimate(bandwidth, float(np.std([math.exp(_parabola_minimum(grid, d)[0]) for d in draws], ddof=1)))
+    first = math.nan
+    if first_order is not None and first_order.time_constant.determined:
+        replayed = _first_order_replay(kept["held"], kept["logged"][0], first_order.time_constant.value, dt)
+        first = float(np.sqrt(np.mean(((replayed - kept["logged"]) ** 2 / kept["scale"])[:, kept["moving"]]))) if kept["moving"].any() else math.inf
+    return HydraulicEstimate(
+        estimate, {**assumed, "torque_bandwidth_hz": bandwidth}, kept["misfit"], first, kept["window"], len(kept["logged"])
+    )
+
+
+def _parabola_minimum(grid: np.ndarray, total: np.ndarray) -> tuple:
+    """The minimiser of ``total`` over the uniform ``grid`` refined by a parabola through its neighbours, and whether
+    it lies inside (not at an end of the grid or next to a refused point); NaN when every point is refused."""
+    if not np.any(np.isfinite(total)):
+        return math.nan, False
+    i = int(np.argmin(total))
+    if i == 0 or i == len(grid) - 1 or not np.all(np.isfinite(total[i - 1 : i + 2])):
+        return float(grid[i]), False
+    a, b, c = total[i - 1 : i + 2]
+    curvature = a - 2.0 * b + c
+    offset = 0.5 * (a - c) / curvature if curvature > 0.0 else 0.0
+    return float(grid[i] + offset * (grid[1] - grid[0])), True
+
+
+def _first_order_replay(held: np.ndarray, start: np.ndarray, time_constant: float, dt: float) -> np.ndarray:
+    """The twin's first-order valve (gain 1) replayed under the held commands: ``τ[k+1] = c[k] + (τ[k] - c[k])
+    e^{-dt/T_v}`` from ``start`` (``T_v`` 0: the command itself)."""
+    decay = math.exp(-dt / time_constant) if time_constant > 0.0 else 0.0
+    out = np.empty_like(held)
+    out[0] = start
+    for k in range(len(held) - 1):
+        out[k + 1] = held[k] + (out[k] - held[k]) * decay
+    return out
+
+
 def identify_sensors(log: JointLog, robot, *, replicates: int = 200, seed: int = 0) -> SensorEstimate:
     """The noise, resolution and kind of the joint sensors (crates/sim/src/sensor/).
 
@@ -552,6 +784,36 @@ def identify_delay(
         warnings.warn(f"{log.source}: delay: {why}", TwinWarning, stacklevel=2)
         return DelayEstimate(best, best * dt, dt, agreement, math.inf, False, why)
     return DelayEstimate(best, best * dt, dt, agreement, spread)
+
+
+#: A log's rate within this fraction of a whole number of hertz is that number (a real arm's clock drifts by ppm).
+RATE_SNAP = 1e-4
+
+
+def snapped_rate(rate: float) -> float:
+    """``rate`` (Hz), or the whole number of hertz within :data:`RATE_SNAP` of it."""
+    whole = round(rate)
+    return float(whole) if whole > 0 and abs(rate - whole) <= RATE_SNAP * rate else rate
+
+
+def plant_rate(base_rate: float, control_rate: float, servo_rate: Optional[float] = None) -> float:
+    """The plant rate of a twin: ``base_rate`` if it is a whole multiple of ``control_rate`` (and of the hydraulic
+    servo's ``servo_rate``), else the smallest such multiple above it; an error when none is within 100 control
+    periods' worth of steps (a log's rate and a servo's that share no multiple)."""
+
+    def fits(rate: float) -> bool:
+        return all(abs(rate / r - round(rate / r)) <= 1e-9 * max(1.0, rate / r) for r in (control_rate, servo_rate) if r)
+
+    if base_rate >= control_rate and fits(base_rate):
+        return base_rate
+    first = max(1, math.ceil(base_rate / control_rate - 1e-9))
+    for steps in range(first, first + 100):
+        if fits(steps * control_rate):
+            return steps * control_rate
+    raise ValueError(
+        f"no plant rate of up to {first + 99} steps per control period is a whole multiple of both the "
+        f"log's {control_rate:.6g} Hz and the hydraulic servo's {servo_rate:.6g} Hz"
+    )
 
 
 # --- helpers -----------------------------------------------------------------------------------------------------

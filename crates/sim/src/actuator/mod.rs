@@ -17,14 +17,19 @@
 //! rate, for RK4 to integrate: the valve's lag, or the hydraulic prediction); after the step, `Actuator::finish_step` advances whatever the actuator
 //! integrates itself (the valve's exact exponential outside RK4, the hydraulic states over the joint motion of
 //! the step) and writes the delivered torque.
+//!
+//! `replay.rs` drives the same seam with a recorded joint motion in place of the rigid body, to identify an
+//! actuator from a log ([`replay_actuator`]).
 
 mod hydraulic;
 mod ideal;
 mod joints;
+mod replay;
 mod valve;
 
 pub use hydraulic::{HydraulicConfig, HydraulicSignals, JointHydraulics, ServoDesign};
 pub(crate) use hydraulic::HydraulicServo;
+pub use replay::{replay_actuator, RecordedRun};
 pub(crate) use ideal::IdealTorqueSource;
 pub(crate) use joints::Joints;
 pub(crate) use valve::FirstOrderValve;

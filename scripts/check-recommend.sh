@@ -1,17 +1,19 @@
 #!/usr/bin/env bash
 # The oracle check of issue 19 at a real budget (not part of the test suite): on the default arm and on the Panda,
-# a log of a seeded random true plant goes through `python -m taskspace recommend`, and the recommended law, run
+# each with a seeded random valve plant (`hydraulic` preset) and a seeded random hydraulic servo plant (`sarcos`
+# preset, a random servo bandwidth), a log of the true plant goes through `python -m taskspace recommend`, and the recommended law, run
 # with its recommended gains on the TRUE plant, is compared with the best law tuned on the true plant itself by the
 # same procedure and budget (the oracle the pipeline never sees), on seeds neither tuner saw. Prints both and
-# fails when the recommended law is more than 10 % worse. About 10 minutes on one core.
+# fails when the recommended law is more than 10 % worse. About 10 minutes per case on one core.
 #
-#   scripts/check-recommend.sh [OUT]      (PYTHON: the interpreter with taskspace and optuna, default python)
+#   scripts/check-recommend.sh [OUT [CASE...]]   (cases: sarcos panda sarcos-hydraulic panda-hydraulic, default all;
+#                                                 PYTHON: the interpreter with taskspace and optuna, default python)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 out="${1:-${TMPDIR:-/tmp}/check-recommend}"
 mkdir -p "$out"
 cd "$root/crates/py/tests"
-"${PYTHON:-python}" - "$out" <<'PY'
+"${PYTHON:-python}" - "$out" "${@:2}" <<'PY'
 import sys
 import time
 from pathlib import Path
@@ -19,20 +21,33 @@ from pathlib import Path
 import taskspace as ts
 from taskspace.__main__ import main
 from taskspace.logs import write_log
-from test_recommend import TRUTH_SEEDS, oracle, true_plant, true_scores
+from test_recommend import TRUTH_SEEDS, oracle, true_hydraulic_plant, true_plant, true_scores
 from test_twin import excited_log
 
 out = Path(sys.argv[1])
 BUDGET = dict(trials=20, train_seeds=(1, 2), heldout_draws=10, periods=(4.0, 2.0), trajectory={"cycles": 1}, seed=0)
+# case: (arm, true plant, its seed, excitation amplitude, the base condition recommend is given: what the log
+# cannot show, the controller's model error, is the user's to state, and a hydraulic arm's SL controller uses the
+# identified model of `sarcos`)
+CASES = {
+    "sarcos": ("sarcos", true_plant, 19, 0.2, "hydraulic"),
+    "panda": ("panda", true_plant, 23, 0.25, "hydraulic"),
+    "sarcos-hydraulic": ("sarcos", true_hydraulic_plant, 31, 0.2, "sarcos"),
+    "panda-hydraulic": ("panda", true_hydraulic_plant, 37, 0.2, "sarcos"),
+}
+unknown = sorted(set(sys.argv[2:]) - set(CASES))
+if unknown:
+    sys.exit(f"check-recommend: unknown case {unknown[0]!r} (known: {', '.join(CASES)})")
 failed = False
-for name, plant_seed, amplitude in (("sarcos", 19, 0.2), ("panda", 23, 0.25)):
-    robot = ts.Robot.bundled(name)
-    condition, truth = true_plant(plant_seed)
+for name in sys.argv[2:] or list(CASES):
+    arm, plant, plant_seed, amplitude, base = CASES[name]
+    robot = ts.Robot.bundled(arm)
+    condition, truth = plant(plant_seed)
     log = out / f"{name}.csv"
     write_log(excited_log(robot, condition, amplitude=amplitude), log)
     started = time.perf_counter()
     b = BUDGET
-    argv = ["recommend", str(log), "--robot", name, "--out", str(out / name), "--trials", str(b["trials"]),
+    argv = ["recommend", str(log), "--robot", arm, "--condition", base, "--out", str(out / name), "--trials", str(b["trials"]),
             "--train-seeds", *map(str, b["train_seeds"]), "--heldout-draws", str(b["heldout_draws"]),
             "--periods", *map(str, b["periods"]), "--cycles", str(b["trajectory"]["cycles"]), "--workers", "1"]
     print("python -m taskspace " + " ".join(argv), flush=True)

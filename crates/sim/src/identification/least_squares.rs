@@ -52,13 +52,27 @@ impl BaseParameters {
     /// Finds the base parameters of `model`'s structure (joint axes and placements; inertias do not matter).
     pub fn find(model: &Model, seed: u64) -> Result<Self, SimError> {
         let n = model.nv();
+        Self::find_moving(model, seed, &vec![true; n], &vec![0.0; n])
+    }
+
+    /// The base parameters of the motions that move only the joints where `moving` is true, the others held at
+    /// `hold` (at rest): the random states of [`BaseParameters::find`] with each held joint at its `hold` and no
+    /// speed or acceleration, so a column only a held joint's motion would excite is dependent (zero). With every
+    /// joint moving it is [`BaseParameters::find`].
+    pub fn find_moving(model: &Model, seed: u64, moving: &[bool], hold: &[f64]) -> Result<Self, SimError> {
+        let n = model.nv();
+        for (what, got) in [("moving", moving.len()), ("hold", hold.len())] {
+            if got != n {
+                return Err(SimError::DimensionMismatch { what, expected: n, got });
+            }
+        }
         let columns = 12 * n;
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xba5e);
         let mut w = DMatrix::zeros(BASE_SAMPLES * n, columns);
         let mut y = DMatrix::zeros(n, columns);
         let mut data = Data::new(model);
         for k in 0..BASE_SAMPLES {
-            let q: Vec<f64> = model
+            let mut q: Vec<f64> = model
                 .joints()
                 .iter()
                 .map(|j| {
@@ -66,8 +80,12 @@ impl BaseParameters {
                     if l.lower.is_finite() && l.upper.is_finite() { rng.gen_range(l.lower..=l.upper) } else { rng.gen_range(-3.0..3.0) }
                 })
                 .collect();
-            let v: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
-            let a: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
+            let mut v: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
+            let mut a: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
+            // Drawn for every joint, then held, so that with every joint moving the states are `find`'s.
+            for i in (0..n).filter(|&i| !moving[i]) {
+                (q[i], v[i], a[i]) = (hold[i], 0.0, 0.0);
+            }
             // the structure, not the fit: any Coulomb basis gives the same independent columns
             regressor_with_friction(model, &mut data, &q, &v, &a, 0.0, &mut y)?;
             w.view_mut((k * n, 0), (n, columns)).copy_from(&y);

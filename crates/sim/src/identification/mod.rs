@@ -32,7 +32,7 @@ use crate::model_error::perturb_model;
 pub use consistent::{consistent_estimate, ConsistentConfig};
 pub use data::{collect, DataConfig, Dataset};
 pub use evaluation::{evaluate, figure8_configurations, summarize, Evaluation, Summary};
-pub use excitation::{design_excitation, Excitation, ExcitationConfig, FourierTrajectory};
+pub use excitation::{design_excitation, design_excitation_of, Excitation, ExcitationConfig, ExcitedJoints, FourierTrajectory};
 pub use least_squares::{least_squares, BaseParameters, NormalEquations};
 
 /// Which estimate a controller gets.

@@ -1,4 +1,4 @@
-"""The command line: ``python -m taskspace table|simulate|animate|figure8|report|tune|recommend ...`` (``--help`` on each).
+"""The command line: ``python -m taskspace table|simulate|animate|figure8|report|tune|recommend|excite ...`` (``--help`` on each).
 
 The options follow the Rust ``figure8`` example's: the robot (``--robot`` for a bundled arm, or ``--urdf``
 with ``--frame``), the condition preset and its overrides, the gains, the seed.
@@ -218,6 +218,17 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--scheduler", default=None, help="address of a Dask scheduler (implies --executor dask)")
     c.add_argument("--workers", type=int, default=None, help="threads of the local pool (default: one per CPU)")
 
+    e = sub.add_parser("excite", help="design a Fourier excitation for an arm's joints, to run on it and log (writes JSON and CSV)")
+    _robot_options(e)
+    e.add_argument("--joints", nargs="+", default=None, metavar="JOINT", help="the joints to move (default all); the others are held at --rest")
+    e.add_argument("--out", required=True, metavar="DIR", help="directory of excitation.json (the coefficients) and excitation.csv (the samples)")
+    e.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="sample rate of the CSV (default 1000)")
+    e.add_argument("--periods", type=int, default=2, help="whole periods in the CSV (default 2)")
+    e.add_argument("--fundamental-hz", type=float, default=None, metavar="HZ", help="fundamental frequency: the period is its inverse (default 0.1)")
+    e.add_argument("--harmonics", type=int, default=None, help="harmonics per joint (default 5)")
+    e.add_argument("--candidates", type=int, default=None, help="random candidates compared by condition number (default 16)")
+    e.add_argument("--seed", type=int, default=1, help="seed of the candidates (default 1)")
+
     r = sub.add_parser("report", help="rerun the paper's study and write the report (Markdown, figures, data)")
     r.add_argument("--out", default="docs/report", help="directory of the report (default docs/report)")
     r.add_argument(
@@ -389,9 +400,35 @@ def _recommend(args) -> None:
     print(f"twin, gains and report written to {args.out} in {time.perf_counter() - started:.0f} s", file=sys.stderr)
 
 
+def _excite(args, argv: Sequence[str]) -> None:
+    import shlex
+
+    from .excitation import design_excitation
+
+    robot = _robot(args) or _default_robot()
+    settings = {k: getattr(args, k) for k in ("fundamental_hz", "harmonics", "candidates") if getattr(args, k) is not None}
+    e = design_excitation(robot, args.joints, seed=args.seed, **settings)
+    out = Path(args.out)
+    e.write_csv(out / "excitation.csv", args.rate, args.periods)
+    e.write_json(out / "excitation.json", command=shlex.join(["python", "-m", "taskspace", *argv]))
+    p = e.peaks
+    print(f"joints: {' '.join(e.moving)}")
+    print(f"period: {e.period:g} s, {e.a.shape[1]} harmonics")
+    print(f"condition number: {e.condition_number:.4g} ({e.base_parameters} base parameters)")
+    print(f"peaks: {p['position_margin']:.3f} rad from a limit, {p['speed_fraction']:.0%} of a velocity limit, "
+          f"{p['torque_fraction']:.0%} of an effort limit (nominal)")
+    print(f"start (at rest): {','.join(f'{x:.6g}' for x in e.start)}")
+    print(f"excitation written to {out / 'excitation.json'} and {out / 'excitation.csv'} ({args.periods} periods at {args.rate:g} Hz): "
+          "move the arm to the start, then play it and log q, v, the commanded and the measured torque", file=sys.stderr)
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = _parser().parse_args(argv)
     try:
+        if args.command == "excite":
+            _excite(args, argv)
+            return 0
         if args.command == "report":
             try:
                 _report(args)

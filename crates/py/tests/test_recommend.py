@@ -15,6 +15,7 @@ import pytest
 
 import taskspace as ts
 from conftest import MODELS
+from taskspace import recommend as recommend_module
 from taskspace import sweeps
 from taskspace import tune as tuning
 from taskspace.__main__ import main
@@ -151,6 +152,42 @@ def test_the_command_writes_the_twin_the_gains_and_a_report_ranking_every_law(ru
     assert "inertial regressor" in report and "trials: `12`" in report
     for law in ts.LAWS:
         assert f"| {law}" in report
+
+
+def test_a_log_that_excites_everything_gets_no_excitation(run):
+    report = (run / "report.md").read_text()
+    assert "## What the log could not excite" not in report and "taskspace excite" not in report
+    assert not (run / "excitation").exists()
+
+
+def test_what_the_log_could_not_excite_is_reported_with_an_excitation_for_it(tmp_path):
+    """A log in which R_WR stands still: the report lists its friction under "What the log could not excite",
+    and ``excitation/`` holds an excitation of R_WR alone with the command line that designs it again."""
+    wrist = ARM.model.joint_names.index("R_WR")
+    log = excited_log(ARM, TRUE_CONDITION, seconds=1.5, amplitude=np.where(np.arange(7) == wrist, 0.0, 0.2))
+    with pytest.warns(ts.twin.TwinWarning, match="joint R_WR barely moves"):
+        twin = identify_twin(log, ARM, replicates=50)
+    row = LawScore("vel", "gains/vel.json", True, {}, scores=(0.030, 0.035), rank=1)
+    settings = {"heldout_draws": 2, "draw_seeds": [101, 102], "trajectory": {"cycles": 1}}
+    out = tmp_path / "out"
+    out.mkdir()
+    rec = Recommendation(twin=twin, condition={}, robot_urdf=Path("twin/robot.urdf"), rows=(row,), draw_seeds=(101, 102),
+                         recommended="vel", runner_up=None, margin=None, significant=None, wins=None, settings=settings,
+                         warnings=twin.warnings, out=out)
+    recommend_module._write_report(rec, ARM, ts.condition("hydraulic"))
+    report = (out / "report.md").read_text()
+    section = report.split("## What the log could not excite")[1].split("## Warnings")[0]
+    assert "| R_WR viscous friction | joint R_WR barely moves: " in section and "| R_WR Coulomb friction |" in section
+    assert "R_SFE" not in section and "condition number" in section
+    command = f"python -m taskspace excite --robot sarcos --joints R_WR --rate 500 --out {out / 'excitation'}"
+    assert f"```sh\n{command}\n```" in section
+    written = json.loads((out / "excitation/excitation.json").read_text())
+    assert written["moving"] == ["R_WR"] and written["command"] == command
+    assert (out / "excitation/excitation.csv").read_text().startswith("t,q.R_SFE,")
+    # the command designs the same excitation again
+    assert main(command.split()[3:]) == 0
+    again = json.loads((out / "excitation/excitation.json").read_text())
+    assert again["a"] == written["a"] and again["offset"] == written["offset"] and again["command"] == command
 
 
 def test_the_twin_carries_the_true_plants_friction_valve_and_delay(run):

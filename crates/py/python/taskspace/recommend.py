@@ -47,7 +47,10 @@ What the directory holds (:data:`FILES`): ``twin/condition.json`` (a complete co
 ``twin/robot.urdf``, not with the nominal URDF, another file; the gains themselves are in ``recommendation.json``),
 ``recommendation.json`` (the ranked table and the settings), ``report.md`` with ``ranking.png`` and
 ``twin.png``, and the work to resume from: ``journals/<law>.jsonl``, ``heldout/draw-<seed>.urdf`` and
-``heldout/runs.csv``.
+``heldout/runs.csv``. When the log could not excite some parameters (:func:`taskspace.excitation.not_excited`: a
+joint that barely moves, ...), the report lists them under "What the log could not excite" and
+``excitation/excitation.json`` and ``excitation/excitation.csv`` hold an excitation of those joints to run on the
+arm, with the ``python -m taskspace excite`` command line that designs it.
 """
 
 from __future__ import annotations
@@ -90,7 +93,7 @@ HELDOUT_DRAWS = 10
 #: The seed of the first held-out draw; draw ``i`` has seed ``FIRST_HELDOUT_SEED + i`` (the tuner's held-out
 #: seeds start there too, and its default training seeds are 1-3).
 FIRST_HELDOUT_SEED = 101
-#: What :func:`recommend` writes into its directory.
+#: What :func:`recommend` writes into its directory (the excitation only when the log could not excite something).
 FILES = (
     "twin/condition.json",
     "twin/robot.urdf",
@@ -100,6 +103,8 @@ FILES = (
     "report.md",
     "ranking.png",
     "twin.png",
+    "excitation/excitation.json",
+    "excitation/excitation.csv",
 )
 #: The name of the twin's condition (in its ``name`` field and in every record of a run on it).
 TWIN_CONDITION_NAME = "twin"
@@ -767,6 +772,7 @@ def _write_report(rec: Recommendation, robot, base: dict) -> None:
         "",
         "![Identified parameters with their standard errors](twin.png)",
         "",
+        *_not_excited_section(rec, robot),
         "## Warnings",
         "",
         *[f"- {w}" for w in rec.warnings],
@@ -786,6 +792,52 @@ def _write_report(rec: Recommendation, robot, base: dict) -> None:
         "",
     ]
     _write(rec.out / "report.md", "\n".join(lines))
+
+
+def _not_excited_section(rec: Recommendation, robot) -> list:
+    """The report's "What the log could not excite" lines, and the excitation for it written into
+    ``rec.out/excitation/`` (:func:`taskspace.excitation.design_excitation` of those joints, the others at the rest
+    posture, sampled at the log's rate); nothing when the log excited everything
+    (:func:`taskspace.excitation.not_excited`)."""
+    from .excitation import design_excitation, excite_command, not_excited
+
+    missing = not_excited(rec.twin)
+    if not missing:
+        return []
+    lines = [
+        "## What the log could not excite",
+        "",
+        "The log does not determine these: the twin keeps the base condition's value for each, and the held-out draws "
+        "do not spread it, so the ranking has not seen how far the arm's own value is from it.",
+        "",
+        "| parameter | why |",
+        "|---|---|",
+        *[f"| {name} | {why} |" for name, why in missing.parameters],
+        "",
+    ]
+    rate = float(f"{1.0 / rec.twin.sample_period:.6g}")
+    folder = rec.out / "excitation"
+    excitation = design_excitation(robot, missing.joints)
+    try:
+        command = excite_command(robot, missing.joints, folder, rate_hz=rate)
+    except ValueError as e:  # a robot from a URDF string: no command line can name it
+        command = None
+        lines += [f"No command line designs its excitation ({e}); `taskspace.excitation.design_excitation` does.", ""]
+    excitation.write_json(folder / "excitation.json", command=command)
+    excitation.write_csv(folder / "excitation.csv", rate, periods=2)
+    lines += [
+        f"An excitation of {', '.join(missing.joints)} (the other joints held at the rest posture), the Fourier series "
+        f"of {excitation.a.shape[1]} harmonics over {excitation.period:g} s best conditioned for what such motions excite "
+        f"(condition number {excitation.condition_number:.4g} of {excitation.base_parameters} base parameters), is in "
+        f"`excitation/excitation.json` (its coefficients) and `excitation/excitation.csv` (2 periods at the log's "
+        f"{rate:g} Hz: t, q, qd, qdd of every joint). It starts at rest at its first row: move the arm there, play it, "
+        "log it as this log was logged and run `python -m taskspace recommend` on the new log. The URDF knows no "
+        "obstacles: check that the motion is free of collisions first.",
+        "",
+    ]
+    if command is not None:
+        lines += ["The command line that designs it again:", "", "```sh", command, "```", ""]
+    return lines
 
 
 def _parameter_rows(twin: TwinEstimate, robot, base: dict) -> list:

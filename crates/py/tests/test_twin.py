@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import taskspace as ts
+from taskspace.excitation import design_excitation, not_excited
 from taskspace.logs import JointLog
 from taskspace.twin import (
     TwinWarning,
@@ -243,6 +244,36 @@ def test_a_joint_that_does_not_move_or_never_reverses_is_flagged():
     assert one_way.viscous.determined and not one_way.coulomb.determined and math.isinf(one_way.coulomb.std_error)
     viscous, _ = true_friction(arm.model, ARM_TRUTH["friction_scale"])
     assert within(one_way.viscous.value, viscous[1], 0.5), one_way
+
+
+def test_a_joint_the_log_barely_moves_is_undetermined_until_its_excitation_is_run():
+    """Issue 19: a log that excites a joint too little gives a warning and an infinite uncertainty for its
+    friction, not a confident number; the excitation designed for that joint (taskspace.excitation), run on the
+    same simulated arm, determines it."""
+    arm = ts.Robot.default_arm()
+    wrist = arm.model.joint_names.index("R_WR")
+    log = excited_log(arm, ARM, seconds=1.5, amplitude=np.where(np.arange(7) == wrist, 0.0, 0.2))
+    with pytest.warns(TwinWarning, match="joint R_WR barely moves"):
+        before = identify_twin(log, arm, replicates=50)
+    still = before.friction.joints[wrist]
+    assert not still.viscous.determined and not still.coulomb.determined
+    assert math.isinf(still.viscous.std_error) and math.isinf(still.coulomb.std_error)
+    assert all(j.viscous.determined and j.coulomb.determined for k, j in enumerate(before.friction.joints) if k != wrist)
+    missing = not_excited(before)
+    assert missing.joints == ("R_WR",) and [p for p, _ in missing.parameters] == ["R_WR viscous friction", "R_WR Coulomb friction"]
+
+    excitation = design_excitation(arm, missing.joints, fundamental_hz=0.5, candidates=4)
+    run = after(excited_log(arm, ARM, seconds=excitation.period, motion=excitation.sample), 0.3)  # past the move to its start
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TwinWarning)  # the joints it holds barely move in it
+        friction = identify_friction(run, arm, delay_samples=ARM_TRUTH["delay"], replicates=50)
+    moved = friction.joints[wrist]
+    viscous, coulomb = true_friction(arm.model, ARM_TRUTH["friction_scale"])
+    print(f"R_WR before: {still.viscous}, {still.coulomb}; after: {moved.viscous}, {moved.coulomb} "
+          f"(true b {viscous[wrist]:.4f}, f_c {coulomb[wrist]:.4f}; condition number {excitation.condition_number:.1f})")
+    assert moved.viscous.determined and moved.coulomb.determined
+    assert within(moved.viscous.value, viscous[wrist], 0.1, 0.002) and within(moved.coulomb.value, coulomb[wrist], 0.1, 0.002)
+    assert 0.0 < moved.viscous.std_error < 0.1 * viscous[wrist] and 0.0 < moved.coulomb.std_error < 0.1 * coulomb[wrist]
 
 
 def test_a_log_without_what_an_estimator_needs_says_what_cannot_be_done(arm_log):

@@ -3,10 +3,11 @@
 //! Thin bindings named after the Rust modules: [`model`] (`Model`, `Joint`, `Frame`), [`dynamics`] (one
 //! function per algorithm of `taskspace_dynamics`, same names), [`controllers`] (`Controller`), [`sim`] (`Robot`,
 //! one experiment, the Table I runner), [`plant`] (`Plant`: the simulated robot for a controller written in
-//! Python), [`trajectory`] (`Trajectory`: the references' `x_d, ẋ_d, ẍ_d`), [`gains`] (checking gains, gains by meaning), [`characterisation`] (the actuator bench), [`excitation`] (the
-//! Fourier excitation designer) and [`mcap_read`] (MCAP logs back into arrays). The checks and the GIL handling shared by all of
-//! them live in [`arrays`]; the exceptions and the panic guard in [`errors`]. The pure-Python part of the
-//! package (`python/taskspace/`) imports from here.
+//! Python), [`trajectory`] (`Trajectory`: the references' `x_d, ẋ_d, ẍ_d`), [`gains`] (checking gains, gains by
+//! meaning), [`characterisation`] (the actuator bench), [`excitation`] (the Fourier excitation designer) and
+//! [`mcap_read`] (MCAP logs back into arrays). The checks and the GIL handling shared by all of them live in
+//! [`arrays`]; the exceptions and the panic guard in [`errors`]. The pure-Python part of the package
+//! (`python/taskspace/`) imports from here.
 
 mod arrays;
 mod characterisation;

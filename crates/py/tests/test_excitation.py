@@ -2,8 +2,10 @@
 the default arm, a 6-DOF arm) that keep their joint limits on a grid finer than the design's, start at rest,
 hold the joints they do not move, write CSV and JSON that reproduce them, and refuse bad arguments by name."""
 
+import dataclasses
 import json
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -11,7 +13,9 @@ import pytest
 import taskspace as ts
 from conftest import MODELS
 from taskspace.__main__ import main
-from taskspace.excitation import DEFAULTS, ExcitationWarning, design_excitation, excite_command
+from taskspace.excitation import DEFAULTS, ExcitationWarning, design_excitation, excite_command, not_excited
+from taskspace.twin import TwinWarning, identify_twin
+from test_twin import ARM, excited_log
 
 #: Fewer candidates than the default 16: the tests check the guarantees, not the best conditioning.
 FAST = dict(candidates=4)
@@ -176,3 +180,15 @@ def test_the_command_writes_what_the_function_designs_and_records_itself(tmp_pat
 def test_bad_options_of_the_command_are_clear_errors(args, message, tmp_path, capsys):
     assert main(["excite", *args, "--out", str(tmp_path / "x")]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_what_a_twin_could_not_excite_names_the_joints_to_move():
+    arm = ts.Robot.default_arm()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", TwinWarning)
+        twin = identify_twin(excited_log(arm, ARM, seconds=1.5), arm, replicates=20)
+    assert not not_excited(twin) and not_excited(twin).joints == ()
+    # an arm too still for the delay, every joint's friction determined: every joint is to move
+    still = dataclasses.replace(twin, delay=dataclasses.replace(twin.delay, determined=False, reason="no joint moves"))
+    missing = not_excited(still)
+    assert missing.parameters == (("delay", "no joint moves"),) and missing.joints == tuple(arm.model.joint_names)

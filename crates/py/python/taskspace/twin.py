@@ -724,6 +724,7 @@ def identify_delay(
     max_lag: int = 10,
     coulomb_smoothing: float = DEFAULT_COULOMB_SMOOTHING,
     window: float = 0.08,
+    check_windows: Sequence[float] = (0.16, 0.32),
     replicates: int = 200,
     seed: int = 0,
 ) -> DelayEstimate:
@@ -742,6 +743,12 @@ def identify_delay(
     from them correlates with the torques *after* it; over a short window that pulls the lag negative (on the
     ``sarcos`` preset's 1e-4 rad, to -1 or 0 samples over 40 ms where 80 ms finds its 1).
 
+    The same bias can remain over 80 ms on a slow, smooth closed-loop run: on a 12 s figure-8 of the Panda under
+    ``sarcos`` (true delay 1) 40, 80, 160 and 320 ms choose -2, 0, 1 and 2 samples, the first two with full
+    bootstrap agreement. So the lag is chosen again with the motion smoothed over each of ``check_windows`` the log
+    is long enough for (8 windows per bootstrap block pair, as the estimators need), and a lag that moves with the
+    window is not determined.
+
     The resolution is one sample period: a delay below it cannot be seen. Uncertainty: the lag is chosen again on
     each block-bootstrap replicate of the costs (each lag's friction fitted once, on the whole log); ``agreement``
     is the fraction of replicates that chose the same lag, ``std_error`` their spread (s). Determined when some
@@ -754,22 +761,31 @@ def identify_delay(
     max_lag = int(max_lag)
     if max_lag < 1 or 4 * max_lag >= len(log.t):
         raise ValueError(f"identify_delay: max_lag {max_lag} must be at least 1 and under a quarter of the {len(log.t)}-sample log")
-    q, v, inverse_dynamics, tau, width = _smoothed_motion_and_torque(log, model, window)
-    rows = np.arange(max_lag, len(q) - max_lag)
-    v, inverse_dynamics = v[rows], inverse_dynamics[rows]
-    scale = np.var(tau[rows], axis=0)
-    scale = np.where(scale > 0.0, scale, 1.0)
     lags = np.arange(-max_lag, max_lag + 1)
-    blocks = _blocks(len(rows), width)
-    n_blocks = blocks.max() + 1
-    cost = np.zeros((n_blocks, len(lags)))
-    for j in range(v.shape[1]):
-        columns = _friction_columns(v[:, j], coulomb_smoothing)
-        for i, lag in enumerate(lags):
-            residual = tau[rows - lag, j] - inverse_dynamics[:, j]
-            theta = np.linalg.lstsq(columns, residual, rcond=None)[0]
-            cost[:, i] += np.bincount(blocks, (residual - columns @ theta) ** 2, n_blocks) / scale[j]
+
+    def costs(smoothing: float):
+        """The per-block cost of every lag with the motion smoothed over ``smoothing`` s, and the smoothed speed."""
+        q, v, inverse_dynamics, tau, width = _smoothed_motion_and_torque(log, model, smoothing)
+        rows = np.arange(max_lag, len(q) - max_lag)
+        v, inverse_dynamics = v[rows], inverse_dynamics[rows]
+        scale = np.var(tau[rows], axis=0)
+        scale = np.where(scale > 0.0, scale, 1.0)
+        blocks = _blocks(len(rows), width)
+        n_blocks = blocks.max() + 1
+        cost = np.zeros((n_blocks, len(lags)))
+        for j in range(v.shape[1]):
+            columns = _friction_columns(v[:, j], coulomb_smoothing)
+            for i, lag in enumerate(lags):
+                residual = tau[rows - lag, j] - inverse_dynamics[:, j]
+                theta = np.linalg.lstsq(columns, residual, rcond=None)[0]
+                cost[:, i] += np.bincount(blocks, (residual - columns @ theta) ** 2, n_blocks) / scale[j]
+        return cost, v
+
+    cost, v = costs(window)
+    n_blocks = len(cost)
     best = int(lags[np.argmin(cost.sum(axis=0))])
+    long_enough = [w for w in check_windows if len(log.t) - 2 * max_lag >= 17 * _window_samples(w, dt, order=4)]
+    by_window = {w: int(lags[np.argmin(costs(w)[0].sum(axis=0))]) for w in long_enough}
     chosen = lags[np.argmin(_bootstrap_counts(n_blocks, replicates, seed) @ cost, axis=1)]
     agreement = float(np.mean(chosen == best))
     spread = float(np.std(chosen, ddof=1)) * dt
@@ -780,6 +796,9 @@ def identify_delay(
         why = f"no joint moves faster than {moving_speed:g} rad/s at {MIN_MOVING_FRACTION:.0%} of the samples"
     elif agreement < MIN_DELAY_AGREEMENT:
         why = f"only {agreement:.0%} of the bootstrap replicates choose the lag of {best} samples"
+    elif any(lag != best for lag in by_window.values()):
+        chosen = ", ".join(f"{lag} ({1e3 * w:.0f} ms)" for w, lag in {window: best, **by_window}.items())
+        why = f"the lag moves with the smoothing window: {chosen} samples"
     if why:
         warnings.warn(f"{log.source}: delay: {why}", TwinWarning, stacklevel=2)
         return DelayEstimate(best, best * dt, dt, agreement, math.inf, False, why)

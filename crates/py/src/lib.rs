@@ -3,7 +3,7 @@
 //! Thin bindings named after the Rust modules: [`model`] (`Model`, `Joint`, `Frame`), [`dynamics`] (one
 //! function per algorithm of `taskspace_dynamics`, same names), [`controllers`] (`Controller`), [`sim`] (`Robot`,
 //! one experiment, the Table I runner), [`plant`] (`Plant`: the simulated robot for a controller written in
-//! Python), [`trajectory`] (`Trajectory`: the references' `x_d, ẋ_d, ẍ_d`), [`gains`] (checking gains, gains by meaning), [`characterisation`] (the actuator bench) and [`mcap_read`] (MCAP logs back
+//! Python), [`trajectory`] (`Trajectory`: the references' `x_d, ẋ_d, ẍ_d`), [`gains`] (checking gains, gains by meaning), [`characterisation`] (the actuator bench), [`identification`] (the inertial-parameter estimators on arrays) and [`mcap_read`] (MCAP logs back
 //! into arrays). The checks and the GIL handling shared by all of
 //! them live in [`arrays`]; the exceptions and the panic guard in [`errors`]. The pure-Python part of the
 //! package (`python/taskspace/`) imports from here.
@@ -14,6 +14,7 @@ mod controllers;
 mod dynamics;
 mod errors;
 mod gains;
+mod identification;
 mod mcap_read;
 mod model;
 mod plant;
@@ -40,6 +41,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sim::register(m)?;
     gains::register(m)?;
     characterisation::register(m)?;
+    identification::register(m)?;
     m.add_function(wrap_pyfunction!(mcap_read::read_mcap, m)?)?;
     Ok(())
 }

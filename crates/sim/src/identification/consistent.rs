@@ -117,7 +117,7 @@ pub fn log_cholesky_from_consistent(p: &[f64; 10]) -> Option<[f64; 10]> {
 }
 
 /// Parameter scales of `D` (see the module documentation) from the nominal full parameter vector.
-fn prior_scales(nominal: &[f64], bodies: usize) -> Vec<f64> {
+pub fn prior_scales(nominal: &[f64], bodies: usize) -> Vec<f64> {
     let mut d = vec![1.0; nominal.len()];
     for b in 0..bodies {
         let p: [f64; 10] = nominal[10 * b..10 * b + 10].try_into().unwrap_or([0.0; 10]);
@@ -140,17 +140,34 @@ fn prior_scales(nominal: &[f64], bodies: usize) -> Vec<f64> {
 /// must be consistent (one at the edge of the consistent set starts just inside it:
 /// [`log_cholesky_from_consistent`]).
 pub fn consistent_estimate(normal: &NormalEquations, nominal: &[f64], bodies: usize, config: &ConsistentConfig) -> Result<Vec<f64>, SimError> {
+    consistent_estimate_from(normal, nominal, nominal, bodies, config)
+}
+
+/// [`consistent_estimate`] with the prior `nominal` but Levenberg-Marquardt started from `start` (same layout,
+/// consistent bodies): a bootstrap replicate starts from the estimate on the whole data set, a few steps from its
+/// own, instead of from the prior.
+pub fn consistent_estimate_from(
+    normal: &NormalEquations,
+    nominal: &[f64],
+    start: &[f64],
+    bodies: usize,
+    config: &ConsistentConfig,
+) -> Result<Vec<f64>, SimError> {
     let p = nominal.len();
     if normal.rhs.len() != p || p < 10 * bodies {
         return Err(SimError::DimensionMismatch { what: "nominal parameters", expected: normal.rhs.len(), got: p });
     }
+    if start.len() != p {
+        return Err(SimError::DimensionMismatch { what: "starting parameters", expected: p, got: start.len() });
+    }
     // θ: log-Cholesky per body, then the friction parameters themselves.
-    let mut theta = nominal.to_vec();
+    let mut theta = start.to_vec();
     for b in 0..bodies {
-        let pb: [f64; 10] = nominal[10 * b..10 * b + 10].try_into().unwrap_or([0.0; 10]);
+        let pb: [f64; 10] = start[10 * b..10 * b + 10].try_into().unwrap_or([0.0; 10]);
+        let which = if start == nominal { "nominal" } else { "starting" };
         let t = log_cholesky_from_consistent(&pb).ok_or_else(|| {
             SimError::InvalidConfig(format!(
-                "the nominal body {b} is not physically consistent (smallest pseudo-inertia eigenvalue {:e})",
+                "the {which} body {b} is not physically consistent (smallest pseudo-inertia eigenvalue {:e})",
                 pseudo_inertia_min_eigenvalue(&pb)
             ))
         })?;

@@ -29,7 +29,7 @@ use taskspace_dynamics::{inertia_from_parameters, model_parameters, Model};
 
 use crate::error::SimError;
 use crate::model_error::perturb_model;
-pub use consistent::{consistent_estimate, ConsistentConfig};
+pub use consistent::{consistent_estimate, consistent_estimate_from, ConsistentConfig};
 pub use data::{collect, DataConfig, Dataset};
 pub use evaluation::{evaluate, figure8_configurations, summarize, Evaluation, Summary};
 pub use excitation::{design_excitation, Excitation, ExcitationConfig, FourierTrajectory};

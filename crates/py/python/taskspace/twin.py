@@ -1,5 +1,6 @@
-"""The twin of an arm from its own log, beyond the rigid-body inertias: joint friction, the actuator's lag, the
-sensors' noise and the sensing delay, each with its own estimator and uncertainty (issue 19, item 2).
+"""The twin of an arm from its own log: joint friction, the actuator's lag, the sensors' noise and the sensing
+delay, each with its own estimator and uncertainty, and the rigid-body inertias (:mod:`taskspace.inertia`) (issue
+19, item 2).
 
 Every estimator takes a :class:`taskspace.logs.JointLog` and the arm's nominal model (a :class:`taskspace.Robot`
 or :class:`taskspace.Model`); :func:`identify_twin` runs them all and returns a :class:`TwinEstimate`, which turns
@@ -45,9 +46,10 @@ Conventions shared by the estimators:
 - The log's ``q`` and ``v`` must be what the sensors delivered (as a real arm's controller logs them), not a
   simulation's truth: :meth:`JointLog.from_run` and taskspace's MCAP logs give the measured ones
   (``q_measured``, ``v_measured`` of a run), as does a loop that logs :meth:`taskspace.Plant.measure`.
-- The inertias are the nominal model's: the Python bindings expose no inertial regressor, so friction is fitted to
-  the residual of the nominal inverse dynamics, not jointly with the base parameters (an inertial error of the
-  model ends up in the friction residual).
+- :func:`identify_twin` identifies the inertias (:func:`taskspace.inertia.identify_inertia`, every body jointly with
+  each joint's friction, the log aligned by the delay) and then the friction on the residual of the identified
+  model, so that an inertial error of the nominal model does not end up in the friction. :func:`identify_friction`
+  by itself fits the residual of whatever model it is given (the nominal one, if that is what it gets).
 """
 
 from __future__ import annotations
@@ -55,12 +57,15 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
 from . import _native
 from .logs import JointLog
+
+if TYPE_CHECKING:
+    from .inertia import InertiaEstimate
 
 __all__ = [
     "ActuatorEstimate",
@@ -209,7 +214,8 @@ class DelayEstimate:
 @dataclass(frozen=True)
 class TwinEstimate:
     """Everything :func:`identify_twin` identified. A part whose signals the log lacks is ``None``, with why in
-    ``not_identified``; ``warnings`` repeats every :class:`TwinWarning` issued."""
+    ``not_identified``; ``warnings`` repeats every :class:`TwinWarning` issued. ``inertia`` is the rigid bodies'
+    estimate (:class:`taskspace.inertia.InertiaEstimate`; the twin's model is ``inertia.model(robot)``)."""
 
     joint_names: tuple
     sample_period: float
@@ -219,6 +225,7 @@ class TwinEstimate:
     delay: Optional[DelayEstimate]
     not_identified: dict
     warnings: tuple
+    inertia: Optional["InertiaEstimate"] = None
 
     def condition_overrides(self) -> dict:
         """The identified numbers in the field names of the simulator's condition JSON (``control_rate_hz``,
@@ -276,11 +283,14 @@ def identify_twin(
     seed: int = 0,
 ) -> TwinEstimate:
     """Runs every estimator on ``log`` with ``robot``'s nominal model (a :class:`Robot` or :class:`Model`): the
-    sensors, the delay, the friction with the motion aligned by the delay (none when the delay is not determined),
-    the actuator (its command saturated at ``torque_limit_scale`` x the effort limits, the plant's). A part whose
+    sensors, the delay, the inertias with the motion aligned by the delay (none when the delay is not determined;
+    fitted jointly with friction, :func:`taskspace.inertia.identify_inertia`), the friction on the residual of the
+    identified model (its per-joint checks and uncertainties), the actuator (its command saturated at ``torque_limit_scale`` x the effort limits, the plant's). A part whose
     signal the log
-    lacks (no ``tau``: no friction and no delay; no ``tau_cmd``: no actuator) is ``None`` with the reason in
+    lacks (no ``tau``: no inertias, no friction and no delay; no ``tau_cmd``: no actuator) is ``None`` with the reason in
     ``not_identified`` and a :class:`TwinWarning`; any other problem with the log is an error."""
+    from .inertia import identify_inertia
+
     model = _model_of(robot)
     _checked_log(log, model)
     issued: list = []
@@ -289,14 +299,16 @@ def identify_twin(
         warnings.simplefilter("always", TwinWarning)
         options = dict(replicates=replicates, seed=seed)
         sensors = identify_sensors(log, model, **options)
-        delay = friction = actuator = None
+        delay = friction = actuator = inertia = None
         if log.tau is None:
-            why = f"{log.source}: no measured torque: friction and the delay cannot be identified"
-            not_identified.update(friction=why, delay=why)
+            why = f"{log.source}: no measured torque: the inertias, friction and the delay cannot be identified"
+            not_identified.update(inertia=why, friction=why, delay=why)
         else:
             delay = identify_delay(log, model, max_lag=max_delay_samples, coulomb_smoothing=coulomb_smoothing, **options)
             lag = delay.samples if delay.determined else 0
-            friction = identify_friction(log, model, delay_samples=lag, coulomb_smoothing=coulomb_smoothing, **options)
+            inertia = identify_inertia(log, model, delay_samples=lag, coulomb_smoothing=coulomb_smoothing, **options)
+            identified = inertia.model(model)
+            friction = identify_friction(log, identified, delay_samples=lag, coulomb_smoothing=coulomb_smoothing, **options)
         if log.tau_cmd is None or log.tau is None:
             missing = "commanded" if log.tau_cmd is None else "measured"
             not_identified["actuator"] = f"{log.source}: no {missing} torque: the actuator cannot be identified"
@@ -317,6 +329,7 @@ def identify_twin(
         delay=delay,
         not_identified=not_identified,
         warnings=tuple(issued),
+        inertia=inertia,
     )
 
 
@@ -331,8 +344,9 @@ def identify_friction(
     seed: int = 0,
 ) -> FrictionEstimate:
     """Each joint's viscous b and Coulomb f_c, in the plant's basis: the joint receives ``τ - (b q̇ + f_c tanh(q̇ /
-    v_s))`` (crates/sim/src/actuator/joints.rs), so the residual ``τ - RNEA(q, q̇, q̈)`` of the nominal model is
-    ``b q̇ + f_c tanh(q̇ / v_s)``, fitted by least squares per joint.
+    v_s))`` (crates/sim/src/actuator/joints.rs), so the residual ``τ - RNEA(q, q̇, q̈)`` of ``robot``'s model (the
+    nominal one, or the identified one :func:`identify_twin` gives it) is ``b q̇ + f_c tanh(q̇ / v_s)``, fitted by
+    least squares per joint.
 
     ``q̇`` and ``q̈`` come from a Savitzky-Golay smoother of ``q`` (quartic over ``window`` seconds), and the
     delivered torque ``tau`` goes through the same smoother so that both sides of the equation see the same

@@ -33,22 +33,26 @@ pulled towards the prior (the nominal model) only along what the log leaves free
 kinematics; the rest of each body (the first joint's mass, say) changes no torque on any log, and the consistent
 estimate takes it from the prior. So:
 
-- :attr:`InertiaEstimate.base`: each base parameter's least-squares value and standard error. It is determined when
+- :attr:`InertiaEstimate.base`: each inertial base parameter's least-squares value and standard error (the friction
+  coefficients it is fitted with are in :attr:`InertiaEstimate.parameters`; the twin's friction, with its own
+  checks of what the log determines, is :func:`taskspace.twin.identify_friction`'s). It is determined when
   its standard error is under :data:`MAX_RELATIVE_STD_ERROR` of its natural size (the prior's: per body ``m``,
-  ``m ρ`` for a first moment, ``m ρ²`` for an inertia, ``ρ`` the nominal body's radius of gyration; 1 for friction,
-  in N m s/rad and N m); a log that does not excite it (the arm too still, a joint that does not move) leaves it
+  ``m ρ`` for a first moment, ``m ρ²`` for an inertia, ``ρ`` the nominal body's radius of gyration); a log that does not excite it (the arm too still, a joint that does not move) leaves it
   undetermined, with a :class:`~taskspace.twin.TwinWarning`.
 - :attr:`InertiaEstimate.bodies`: each body's mass, centre of mass and inertia about it, of the consistent
   estimate, with its bootstrap standard errors. A number is determined only when every parameter it is made of is
   a base parameter by itself (enters the torques in no combination) and is determined; the others are the
   consistent estimate's split of the base parameters, which leans on the prior: the twin's numbers, not
-  measurements, marked ``determined=False`` with one :class:`~taskspace.twin.TwinWarning` for them all.
+  measurements, marked ``determined=False`` with the reason. On a serial arm that is most of them (the first
+  body's mass changes no joint torque, and the others' enter combined with their neighbours'), whatever the log: a
+  property of the arm, so it gets no warning of its own; what a log fails to excite is in the base parameters'.
 - :attr:`InertiaEstimate.residual_rms`: the RMS torque the nominal model (without friction), the least-squares and
   the consistent estimate leave on the log: what the identification improved.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 import xml.etree.ElementTree as ET
@@ -71,12 +75,26 @@ from .twin import (
     _sample_period,
     _savitzky_golay,
     _window_samples,
+    identify_delay,
 )
 
-__all__ = ["BodyInertiaEstimate", "InertiaEstimate", "MAX_RELATIVE_STD_ERROR", "identify_inertia", "inertia_urdf"]
+__all__ = [
+    "BodyInertiaEstimate",
+    "InertiaEstimate",
+    "MAX_RELATIVE_STD_ERROR",
+    "identify_inertia",
+    "identify_inertia_and_delay",
+    "inertia_urdf",
+    "too_short",
+    "with_inertial_uncertainty",
+]
 
 #: A base parameter is determined when its bootstrap standard error is below this fraction of its natural size.
 MAX_RELATIVE_STD_ERROR = 0.1
+#: The smoother's window of the inertial fit (s), see :func:`identify_inertia`.
+DEFAULT_WINDOW = 0.12
+#: At most this many rounds of delay-then-inertias in :func:`identify_inertia_and_delay`.
+MAX_ALIGNMENT_ROUNDS = 4
 #: The names of a body's ten parameters, in the regressor's order.
 PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz")
 #: The components of the inertia about the centre of mass in :attr:`BodyInertiaEstimate.inertia`.
@@ -100,8 +118,10 @@ class BodyInertiaEstimate:
 class InertiaEstimate:
     """What :func:`identify_inertia` identified (module documentation). ``parameters`` (12 n) is the consistent
     estimate (ten per body, then the viscous and the Coulomb coefficients it was fitted with), ``least_squares`` the
-    least-squares one (``None`` when the log does not excite every base parameter); ``base_names`` name the base
-    parameters by their leading column (``"<joint> Izz + ..."`` for a combination) in the order of ``base``."""
+    least-squares one (``None`` when the log does not excite every base parameter), ``friction_std_error`` (2 n) the
+    bootstrap standard errors of its friction coefficients (which the inertias' uncertainty is in); ``base_names`` name the base
+    inertial base parameters by their leading column (``"<joint> Izz + ..."`` for a combination) in the order of
+    ``base``."""
 
     joint_names: tuple
     parameters: tuple
@@ -109,6 +129,7 @@ class InertiaEstimate:
     bodies: tuple
     base_names: tuple
     base: tuple
+    friction_std_error: tuple
     residual_rms: dict
     coulomb_smoothing: float
     delay_samples: int
@@ -116,7 +137,7 @@ class InertiaEstimate:
 
     @property
     def excited(self) -> int:
-        """How many base parameters the log determines."""
+        """How many inertial base parameters the log determines."""
         return sum(e.determined for e in self.base)
 
     def model(self, robot, estimator: str = "consistent"):
@@ -140,7 +161,7 @@ def identify_inertia(
     *,
     delay_samples: int = 0,
     coulomb_smoothing: float = DEFAULT_COULOMB_SMOOTHING,
-    window: float = 0.04,
+    window: float = DEFAULT_WINDOW,
     prior_weight: float = 1e-4,
     replicates: int = 200,
     seed: int = 0,
@@ -149,7 +170,10 @@ def identify_inertia(
     ``robot``'s nominal model (a :class:`taskspace.Robot` or :class:`taskspace.Model`) as the kinematics and the
     consistent estimate's prior (weight ``prior_weight``, ``ConsistentConfig``'s). ``delay_samples``: the positions
     are measurements that many samples old (:func:`taskspace.twin.identify_delay`); ``window``: the smoother's
-    length (s); ``coulomb_smoothing``: the plant's ``v_s`` (rad/s). See the module documentation for what is
+    length (s), longer than friction's 0.04 s because the accelerations carry the sensors' noise into every
+    inertial column (on a log of the default arm under the ``hydraulic`` sensors, 0.04 s leave its M(q) 6 % off the
+    truth, 0.08 s 0.3 %, 0.12 s 0.2 %; the excitation's 2.5 Hz pass the quartic's 0.12 s unharmed);
+    ``coulomb_smoothing``: the plant's ``v_s`` (rad/s). See the module documentation for what is
     reported and when it is determined."""
     model = _model_of(robot)
     _checked_log(log, model)
@@ -200,16 +224,6 @@ def identify_inertia(
             TwinWarning,
             stacklevel=2,
         )
-    numbers = [e for body in bodies for e in (body.mass, *body.com, *body.inertia)]
-    split = sum(not e.determined for e in numbers)
-    if split:
-        warnings.warn(
-            f"{log.source}: inertia: {split} of the {len(numbers)} masses, centre-of-mass coordinates and inertias of "
-            "the bodies are not determined by the log (they enter the torques only in combinations, or those are not "
-            "excited): they are the consistent estimate's split of the base parameters, leaning on the nominal model",
-            TwinWarning,
-            stacklevel=2,
-        )
     tupled = lambda x: None if x is None else tuple(float(y) for y in x)  # noqa: E731
     return InertiaEstimate(
         joint_names=tuple(model.joint_names),
@@ -218,6 +232,7 @@ def identify_inertia(
         bodies=bodies,
         base_names=tuple(base_names),
         base=tuple(base),
+        friction_std_error=tuple(float(x) for x in np.std(np.asarray(fit["consistent_replicates"])[:, 10 * n :], axis=0, ddof=1)),
         residual_rms=residual_rms,
         coulomb_smoothing=float(coulomb_smoothing),
         delay_samples=d,
@@ -225,9 +240,83 @@ def identify_inertia(
     )
 
 
+def identify_inertia_and_delay(
+    log: JointLog,
+    robot,
+    *,
+    max_lag: int = 10,
+    coulomb_smoothing: float = DEFAULT_COULOMB_SMOOTHING,
+    replicates: int = 200,
+    seed: int = 0,
+) -> tuple:
+    """``(InertiaEstimate, DelayEstimate)``, each found on the other: the delay (:func:`taskspace.twin.identify_delay`)
+    compares the torque the motion needs with the one delivered, so an inertial error of the model shifts it (on
+    the default arm with bodies 10-25 % off, the nominal model's lag is 3 samples where the true one is 2, chosen
+    by half the replicates), and the inertias need the motion aligned with the torques. So: the delay on the nominal
+    model; the inertias at its lag; the delay on the identified model; again until the lag stays (at most
+    :data:`MAX_ALIGNMENT_ROUNDS` rounds). The inertias returned are fitted at the delay's lag when it is determined
+    and at 0 otherwise, as :func:`taskspace.twin.identify_friction` is by :func:`taskspace.twin.identify_twin`; only
+    the last delay's and inertias' warnings are issued."""
+    model = _model_of(robot)
+    why = too_short(log, max_lag)
+    if why:
+        raise ValueError(f"identify_inertia_and_delay: {why}")
+    options = dict(coulomb_smoothing=coulomb_smoothing, seed=seed)
+
+    def quietly(f, *args, **kwargs):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", TwinWarning)
+            result = f(*args, **kwargs)
+        return result, [w for w in caught if issubclass(w.category, TwinWarning)]
+
+    delay, delay_warnings = quietly(identify_delay, log, model, max_lag=max_lag, replicates=replicates, **options)
+    lag = None
+    for _ in range(MAX_ALIGNMENT_ROUNDS):
+        if delay.samples == lag:
+            break
+        lag = delay.samples
+        # The bootstrap of the intermediate fits is not needed: only their model is.
+        aligned, _ = quietly(identify_inertia, log, model, delay_samples=lag, replicates=2, **options)
+        delay, delay_warnings = quietly(identify_delay, log, aligned.model(model), max_lag=max_lag, replicates=replicates, **options)
+    final = delay.samples if delay.determined else 0
+    inertia, inertia_warnings = quietly(identify_inertia, log, model, delay_samples=final, replicates=replicates, **options)
+    for w in delay_warnings + inertia_warnings:
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return inertia, delay
+
+
+def too_short(log: JointLog, max_lag: int = 0, window: float = DEFAULT_WINDOW) -> str:
+    """Why ``log`` is too short for :func:`identify_inertia` with delays up to ``max_lag`` samples (its smoother over
+    ``window`` s, and the bootstrap's 8 blocks of two windows), or ``""``."""
+    width = _window_samples(window, _sample_period(log), order=4)
+    needed = 17 * width + int(max_lag)
+    if len(log.t) >= needed:
+        return ""
+    return (
+        f"{log.source}: inertia: the log's {len(log.t)} samples are too few for the inertias (at least {needed}: "
+        f"{window:g} s smoothing windows and 8 bootstrap blocks of two): the twin keeps the nominal inertias"
+    )
+
+
+def with_inertial_uncertainty(friction, inertia: InertiaEstimate):
+    """``friction`` (a :class:`taskspace.twin.FrictionEstimate` fitted on the residual of ``inertia``'s model) with
+    each determined coefficient's standard error at least the joint fit's (:attr:`InertiaEstimate.friction_std_error`):
+    the fit on a fixed model leaves out the uncertainty of the inertias it subtracts, the joint fit's bootstrap has
+    it (on 12 s of the default arm, 1.5-4 times larger)."""
+    n = len(friction.joints)
+    joints = []
+    for i, j in enumerate(friction.joints):
+        widened = {}
+        for attr, se in (("viscous", inertia.friction_std_error[i]), ("coulomb", inertia.friction_std_error[n + i])):
+            e = getattr(j, attr)
+            widened[attr] = dataclasses.replace(e, std_error=max(e.std_error, se)) if e.determined else e
+        joints.append(dataclasses.replace(j, **widened))
+    return dataclasses.replace(friction, joints=tuple(joints))
+
+
 def _base_estimates(fit: dict, names: list):
-    """The base parameters' names and least-squares estimates, and for each of the 12 n parameters whether it is a
-    determined base parameter by itself (``None``) or why not (the reason)."""
+    """The inertial base parameters' names and least-squares estimates, and for each of the 12 n parameters whether
+    it is a determined base parameter by itself (``None``) or why not (the reason)."""
     independent, dependent = fit["base_independent"], fit["base_dependent"]
     k = np.asarray(fit["base_combination"])
     p = len(independent) + len(dependent)
@@ -240,7 +329,10 @@ def _base_estimates(fit: dict, names: list):
     failed = int(np.count_nonzero(np.any(~np.isfinite(replicates), axis=1)))
     base_names, base = [], []
     why_not = ["not a base parameter"] * p
+    inertial = 10 * (p // 12)
     for j, column in enumerate(independent):
+        if column >= inertial:
+            continue  # a friction coefficient
         combined = np.any(k[j] != 0.0)
         name = names[column] + (" + ..." if combined else "")
         if ls is None:

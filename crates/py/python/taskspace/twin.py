@@ -47,8 +47,8 @@ Conventions shared by the estimators:
   simulation's truth: :meth:`JointLog.from_run` and taskspace's MCAP logs give the measured ones
   (``q_measured``, ``v_measured`` of a run), as does a loop that logs :meth:`taskspace.Plant.measure`.
 - :func:`identify_twin` identifies the inertias (:func:`taskspace.inertia.identify_inertia`, every body jointly with
-  each joint's friction, the log aligned by the delay) and then the friction on the residual of the identified
-  model, so that an inertial error of the nominal model does not end up in the friction. :func:`identify_friction`
+  each joint's friction, the log aligned by the delay, and the delay on the identified model) and then the friction
+  on the residual of the identified model, so that an inertial error of the nominal model does not end up in the friction. :func:`identify_friction`
   by itself fits the residual of whatever model it is given (the nominal one, if that is what it gets).
 """
 
@@ -283,13 +283,17 @@ def identify_twin(
     seed: int = 0,
 ) -> TwinEstimate:
     """Runs every estimator on ``log`` with ``robot``'s nominal model (a :class:`Robot` or :class:`Model`): the
-    sensors, the delay, the inertias with the motion aligned by the delay (none when the delay is not determined;
-    fitted jointly with friction, :func:`taskspace.inertia.identify_inertia`), the friction on the residual of the
-    identified model (its per-joint checks and uncertainties), the actuator (its command saturated at ``torque_limit_scale`` x the effort limits, the plant's). A part whose
+    sensors, the delay and the inertias, each on the other (:func:`taskspace.inertia.identify_inertia_and_delay`:
+    the inertias fitted jointly with friction, the motion aligned by the delay, none when the delay is not
+    determined; a log too short for them keeps the nominal ones, :func:`taskspace.inertia.too_short`), the friction
+    on the residual of the identified model (its per-joint checks, at its shorter smoothing window, which the
+    nonlinear Coulomb term needs; its standard errors at least the joint fit's, which has the inertias' uncertainty
+    in it: :func:`taskspace.inertia.with_inertial_uncertainty`), the actuator (its command saturated at ``torque_limit_scale`` x the effort limits, the plant's). A part whose
     signal the log
     lacks (no ``tau``: no inertias, no friction and no delay; no ``tau_cmd``: no actuator) is ``None`` with the reason in
     ``not_identified`` and a :class:`TwinWarning`; any other problem with the log is an error."""
-    from .inertia import identify_inertia
+    from .inertia import identify_inertia_and_delay, with_inertial_uncertainty
+    from .inertia import too_short as inertia_too_short
 
     model = _model_of(robot)
     _checked_log(log, model)
@@ -304,11 +308,17 @@ def identify_twin(
             why = f"{log.source}: no measured torque: the inertias, friction and the delay cannot be identified"
             not_identified.update(inertia=why, friction=why, delay=why)
         else:
-            delay = identify_delay(log, model, max_lag=max_delay_samples, coulomb_smoothing=coulomb_smoothing, **options)
+            short = inertia_too_short(log, max_delay_samples)
+            if short:
+                not_identified["inertia"] = short
+                delay = identify_delay(log, model, max_lag=max_delay_samples, coulomb_smoothing=coulomb_smoothing, **options)
+            else:
+                inertia, delay = identify_inertia_and_delay(log, model, max_lag=max_delay_samples, coulomb_smoothing=coulomb_smoothing, **options)
             lag = delay.samples if delay.determined else 0
-            inertia = identify_inertia(log, model, delay_samples=lag, coulomb_smoothing=coulomb_smoothing, **options)
-            identified = inertia.model(model)
+            identified = model if inertia is None else inertia.model(model)
             friction = identify_friction(log, identified, delay_samples=lag, coulomb_smoothing=coulomb_smoothing, **options)
+            if inertia is not None:
+                friction = with_inertial_uncertainty(friction, inertia)
         if log.tau_cmd is None or log.tau is None:
             missing = "commanded" if log.tau_cmd is None else "measured"
             not_identified["actuator"] = f"{log.source}: no {missing} torque: the actuator cannot be identified"

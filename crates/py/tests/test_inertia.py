@@ -4,6 +4,7 @@ the default arm, the Panda and the iiwa; the identified bodies written back into
 model; a log that excites too little leaves the inertias undetermined with a warning; bad inputs are errors that
 name what is wrong."""
 
+import json
 import math
 import warnings
 import xml.etree.ElementTree as ET
@@ -15,7 +16,7 @@ import taskspace as ts
 from taskspace import _native
 from taskspace.inertia import identify_inertia, inertia_urdf
 from taskspace.logs import JointLog
-from taskspace.recommend import friction_urdf
+from taskspace.recommend import _parameter_rows, estimate_to_dict, friction_urdf, twin_friction, twin_urdf
 from taskspace.twin import TwinWarning, identify_friction, identify_twin
 from test_twin import ARM, ARM_TRUTH, after, excited_log, true_friction
 
@@ -197,6 +198,32 @@ def test_the_twins_friction_is_not_the_inertial_error():
     assert twin.delay.samples == ARM_TRUTH["delay"] and twin.inertia is not None
     assert max(error(twin.friction)) < 0.1
     assert max(error(on_nominal)) > 3 * max(error(twin.friction))
+
+
+def test_the_twins_urdf_has_the_identified_inertias_and_friction_and_its_report_says_so():
+    """What recommend writes (twin/robot.urdf, twin/estimate.json, the report's table) from the twin of the Panda
+    whose bodies are not the nominal ones."""
+    nominal = ts.Robot.bundled("panda")
+    truth = true_robot(nominal, seed=0)
+    log = excited_log(truth, true_condition("panda"), seconds=8.0, amplitude=0.3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TwinWarning)
+        twin = identify_twin(log, nominal, replicates=50)
+    base = ts.condition("hydraulic")
+    friction = twin_friction(twin, nominal, base)
+    written = ts.Model.from_urdf_string(friction_urdf(twin_urdf(twin, nominal), friction))
+    q = np.random.default_rng(2).uniform(log.q.min(axis=0), log.q.max(axis=0), (50, nominal.model.nv))
+    identified = twin.inertia.model(nominal)
+    m = ts.crba(identified, q)
+    assert np.max(np.abs(ts.crba(written, q) - m)) <= 1e-12 * np.max(np.abs(m))
+    assert [j.friction for j in written.joints] == [friction[j]["friction"] for j in nominal.model.joint_names]
+    assert mass_matrix_error(written, truth.model, q) < 0.1 * mass_matrix_error(nominal.model, truth.model, q)
+    rows = {r[0]: r for r in _parameter_rows(twin, nominal, base)}
+    first = nominal.model.joints[0]
+    assert rows[f"{first.name} body mass (kg)"][4] == f"{first.mass:.4g}"
+    assert rows["inertial base parameters determined"][1] == f"{twin.inertia.excited} of {len(twin.inertia.base)}"
+    stored = json.loads(json.dumps(estimate_to_dict(twin), allow_nan=False))
+    assert stored["inertia"]["parameters"] == list(twin.inertia.parameters)
 
 
 def test_an_arm_held_still_determines_no_inertia():

@@ -148,7 +148,7 @@ def test_the_command_writes_the_twin_the_gains_and_a_report_ranking_every_law(ru
         assert result["significant"] == (not feasible[0]["low"] <= feasible[1]["median"] <= feasible[0]["high"])
     report = (run / "report.md").read_text()
     assert result["verdict"] in report and "ranking.png" in report and "twin.png" in report
-    assert "inertial regressor" in report and "trials: `12`" in report
+    assert "its own inertias (the log gave none" in report and "too few for the inertias" in report and "trials: `12`" in report
     for law in ts.LAWS:
         assert f"| {law}" in report
 
@@ -162,7 +162,9 @@ def test_the_twin_carries_the_true_plants_friction_valve_and_delay(run):
         # the URDF holds exactly the identified numbers, and they are the truth's
         assert joint.damping == identified["viscous"]["value"] and joint.friction == identified["coulomb"]["value"]
         assert within(joint.damping, b, 0.1, 0.01) and within(joint.friction, f, 0.1, 0.01), (joint.name, joint.damping, b, joint.friction, f)
-    # the inertias stay the nominal URDF's
+    # 2 s of log are too few for the inertias: the twin keeps the nominal URDF's (test_inertia.py writes identified
+    # ones through twin_urdf)
+    assert estimate["inertia"] is None and "too few" in estimate["not_identified"]["inertia"]
     assert [j.mass for j in urdf.joints] == [j.mass for j in ARM.model.joints]
     condition = ts.condition(json.loads((run / "twin/condition.json").read_text()))
     assert condition["plant"]["friction_scale"] == 1.0 and condition["plant"]["friction_floor"] is None

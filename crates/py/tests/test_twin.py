@@ -124,8 +124,9 @@ PANDA = ts.condition(
 )
 
 
-# 12 s of motion: the twin identifies the inertias with the friction, and a shorter log leaves the wrist's inertias
-# and friction confounded (on 2 s of the Panda's, Coulomb errors up to 44 %; on 12 s, 8 %).
+# 12 s of motion: the twin identifies the inertias too (under 2.1 s at 500 Hz a log is too short for them, and the
+# twin keeps the nominal ones) and fits the friction on their residual, which is as good as the nominal model's
+# (here the truth's) only where the log excites the inertias well.
 LOG_SECONDS = 12.0
 
 
@@ -144,7 +145,7 @@ def test_the_default_arms_twin_is_the_simulators(arm_log):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", TwinWarning)
         twin = identify_twin(arm_log, arm)
-    # Everything is determined but some of the inertias' base parameters, which 2 s of motion do not all excite.
+    # Everything is determined but some of the inertias' base parameters, which the motion does not all excite.
     assert [str(w.message) for w in caught] == [w for w in twin.warnings if ": inertia: the log does not determine" in w]
     print(f"T_v {twin.actuator.time_constant}, sigma_q {twin.sensors.q_noise_std}, sigma_v {twin.sensors.v_noise_std}, delay {twin.delay}")
     assert within(twin.actuator.time_constant.value, ARM_TRUTH["valve"], 0.01)
@@ -200,11 +201,8 @@ def test_the_sarcos_arms_twin_says_its_servo_is_not_a_first_order_lag_and_has_th
     assert sensors.adc_bits == 16 and sensors.velocity == "differences" and within(sensors.velocity_filter_hz, 50.0, 1e-6)
     assert within(sensors.q_noise_std.value, 1e-4, 0.05)
     assert twin.delay.determined and twin.delay.samples == 1
-    # The friction is fitted on the residual of the identified inertias, which absorb some of what the servo
-    # leaves of the rigid-body torque (R_HR's Coulomb friction 18 % low; on the nominal model's residual, which is
-    # the truth's here, every coefficient is within 3 %).
     viscous, coulomb = true_friction(arm.model, 1.0)
-    check_friction(twin.friction, viscous, coulomb, rel=0.2, abs_viscous=0.002, abs_coulomb=0.002)
+    check_friction(twin.friction, viscous, coulomb, rel=0.1, abs_viscous=0.002, abs_coulomb=0.002)
 
 
 def test_a_log_of_the_default_arms_run_gives_its_valve_lag():

@@ -28,7 +28,8 @@ Modules: :mod:`taskspace.dynamics` (the algorithms, also at top level), :mod:`ta
 :mod:`taskspace.actuator` (the actuator bench: ``ts.characterise(3, "blocked", condition="sarcos")``),
 :mod:`taskspace.sweeps`, :mod:`taskspace.mcap_log`, :mod:`taskspace.logs` (joint logs of any arm from MCAP, CSV
 or Parquet, for identification), :mod:`taskspace.twin` (an arm's friction, actuator lag, sensor noise and delay
-identified from such a log: ``ts.identify_twin(log, robot)``), :mod:`taskspace.analysis` (matplotlib plots) and
+identified from such a log: ``ts.identify_twin(log, robot)``), :mod:`taskspace.inertia` (its rigid bodies' inertias
+from the same log, and the URDF with them), :mod:`taskspace.analysis` (matplotlib plots) and
 :mod:`taskspace.animation` (a run as a 3-D GIF; both imported on first use), and :mod:`taskspace.report` (the paper's whole study, ``import taskspace.report``). The command
 line: ``python -m taskspace table --condition hydraulic --plot table.png``, ``python -m taskspace report``.
 
@@ -37,7 +38,7 @@ Errors: ``ValueError`` for an argument of the wrong type, dtype or shape; :class
 :class:`UrdfError` (a ``TaskspaceError``) for an invalid robot; ``FileNotFoundError`` for a missing file.
 """
 
-from . import actuator, dynamics, gains_file, logs, mcap_log, sim, sweeps, twin
+from . import actuator, dynamics, gains_file, inertia, logs, mcap_log, sim, sweeps, twin
 from ._native import Controller, Frame, Joint, Model, Plant, Robot, TaskspaceError, Trajectory, UrdfError, __version__
 from .dynamics import *  # noqa: F401,F403  (the algorithms, also at top level like Pinocchio's)
 from .dynamics import __all__ as _dynamics_all
@@ -94,6 +95,7 @@ __all__ = [
     "logs",
     "grid",
     "identify_twin",
+    "inertia",
     "mcap_log",
     "read_mcap",
     "sim",

@@ -20,7 +20,9 @@ torque from one Savitzky-Golay smoother (so both sides of the equation see the s
 measurements ``delay_samples`` old, samples where some joint is beyond the model's limits (where the plant's limit
 spring acts) left out, and standard errors from a bootstrap over contiguous blocks of the log (each block's normal
 equations are formed once; every replicate re-solves both estimators on its weighted sum, the consistent one started
-from the whole log's estimate).
+from the whole log's estimate). The friction coefficients fitted with the inertias are smoothed over the inertial
+fit's longer window, which biases the nonlinear Coulomb term (on 12 s of the default arm, 3-9 % low):
+:func:`taskspace.twin.identify_twin` refits the friction at its own window on the identified model's residual.
 
 **Which estimate the twin uses: the consistent one.** Every body it gives has a positive semidefinite pseudo-inertia
 (positive mass, inertia, triangle inequalities), so the twin's ``M(q)`` is positive definite and its URDF loads.
@@ -119,9 +121,9 @@ class InertiaEstimate:
     """What :func:`identify_inertia` identified (module documentation). ``parameters`` (12 n) is the consistent
     estimate (ten per body, then the viscous and the Coulomb coefficients it was fitted with), ``least_squares`` the
     least-squares one (``None`` when the log does not excite every base parameter), ``friction_std_error`` (2 n) the
-    bootstrap standard errors of its friction coefficients (which the inertias' uncertainty is in); ``base_names`` name the base
-    inertial base parameters by their leading column (``"<joint> Izz + ..."`` for a combination) in the order of
-    ``base``."""
+    bootstrap standard errors of its friction coefficients (which the inertias' uncertainty is in); ``base_names``
+    name the inertial base parameters by their leading column (``"<joint> Izz + ..."`` for a combination) in the
+    order of ``base``."""
 
     joint_names: tuple
     parameters: tuple

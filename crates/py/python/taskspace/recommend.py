@@ -9,16 +9,17 @@ is this function on the command line)::
     result.recommended, result.margin, result.significant
 
 1. **Identify**: the log, read in the robot's joint order, goes to :func:`taskspace.twin.identify_twin`.
-2. **The twin** (:func:`twin_condition`, :func:`twin_friction`, :func:`friction_urdf`): a base condition (default
+2. **The twin** (:func:`twin_condition`, :func:`twin_urdf`, :func:`twin_friction`, :func:`friction_urdf`): a base condition (default
    ``hydraulic``: the valve, its preset's sensors and the controller's inertial model error) with the
    identified valve time constant, sensor noise, ADC, velocity filter, delay and control rate
-   (:meth:`TwinEstimate.condition_overrides`), and the robot's URDF with each joint's identified friction written
-   into its ``<dynamics damping friction>``. The plant's friction is ``friction_scale x max(URDF, friction_floor)``
+   (:meth:`TwinEstimate.condition_overrides`), and the robot's URDF with the identified inertias (the consistent
+   estimate of :mod:`taskspace.inertia`, :func:`twin_urdf`) and each joint's identified friction written into its
+   ``<dynamics damping friction>``. The plant's friction is ``friction_scale x max(URDF, friction_floor)``
    per joint (``PlantConfig::joint_friction``), so the twin's condition has ``friction_scale`` 1 and no floor: the
    plant uses exactly the URDF's numbers. What the log did not determine keeps the base condition's value (a
-   joint's friction: the base's ``friction_scale x max(URDF, floor)``). The inertias stay the nominal URDF's: the
-   bindings have no inertial regressor, so the base's controller model error is all that stands for an inertial
-   mismatch. Every run follows the arm's own figure-8 plane (the simulator picks a default plane by the URDF's
+   joint's friction: the base's ``friction_scale x max(URDF, floor)``; a body's inertia: the consistent estimate's,
+   which keeps the nominal model's along what the log does not excite). The base's controller model error is then
+   an error of the controller's model of the twin. Every run follows the arm's own figure-8 plane (the simulator picks a default plane by the URDF's
    hash, and the twin's URDF is another file).
 3. **Tune** (:func:`taskspace.tune.tune`): every law by the same procedure, on the twin, with the same training
    seeds, budget, constraints and optimiser seed, from the nominal arm's default gains; one resumable journal per
@@ -68,6 +69,7 @@ import numpy as np
 from . import _native
 from .logs import JointLog, read_log
 from .sim import PAPER_PERIODS, Robot, _condition, _robot_arg, default_gains, experiment_config
+from .inertia import inertia_urdf
 from .twin import MAX_FIRST_ORDER_MISFIT, Estimate, TwinEstimate, identify_twin
 
 __all__ = [
@@ -83,6 +85,7 @@ __all__ = [
     "recommend",
     "twin_condition",
     "twin_friction",
+    "twin_urdf",
 ]
 
 #: The default number of held-out draws of the twin.
@@ -234,13 +237,24 @@ def friction_urdf(urdf: str, friction: Mapping[str, Mapping[str, float]]) -> str
     return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
 
 
+def twin_urdf(twin: TwinEstimate, robot) -> str:
+    """The URDF text of ``robot`` with the twin's identified inertias (:func:`taskspace.inertia.inertia_urdf` of the
+    consistent estimate), or the nominal URDF when the log gave none (no measured torque); for
+    :func:`friction_urdf` to write the friction into."""
+    urdf = _model(robot).urdf
+    if twin.inertia is None:
+        return urdf
+    return inertia_urdf(urdf, twin.inertia.model(robot))
+
+
 def draw_twin(twin: TwinEstimate, robot, base: Union[str, Mapping[str, Any]], seed: int) -> tuple:
     """One held-out twin, ``(condition, friction)``: the twin (:func:`twin_condition`, :func:`twin_friction`) with
     every determined number drawn from ``N(value, std_error)``, clipped at 0 (a valve lag below one plant step at
     0, as :func:`simulable` does), by a generator seeded with ``seed``:
     the valve time constant, the position and velocity noise, the delay (in whole periods) and each joint's
     viscous and Coulomb friction. What the log did not determine stays at the base's value; what it determines
-    exactly (the control rate, the ADC, the velocity filter) stays as identified."""
+    exactly (the control rate, the ADC, the velocity filter) stays as identified, and so do the inertias (every
+    draw's URDF is :func:`twin_urdf`'s: a draw of consistent bodies over their bootstrap spread is not made)."""
     rng = np.random.default_rng(seed)
     cond = twin_condition(twin, base)
     friction = twin_friction(twin, robot, base)
@@ -525,7 +539,7 @@ def recommend(
     twin_dir = out / "twin"
     twin_dir.mkdir(parents=True, exist_ok=True)
     urdf_path = (twin_dir / "robot.urdf").resolve()
-    _write(urdf_path, friction_urdf(_model(robot).urdf, twin_friction(twin, robot, base)))
+    _write(urdf_path, friction_urdf(twin_urdf(twin, robot), twin_friction(twin, robot, base)))
     _write(twin_dir / "condition.json", json.dumps(cond, indent=1, allow_nan=False) + "\n")
     _write(twin_dir / "estimate.json", json.dumps(estimate_to_dict(twin), indent=1, allow_nan=False) + "\n")
     twin_robot = _robot_from(urdf_path, robot)
@@ -602,12 +616,7 @@ def recommend(
             # first for not diverging where the runner-up did: the medians' margin is no measure of it then
             by_medians = not (second.diverged_draws and not best.diverged_draws)
             significant = not (best.low <= second.median <= best.high) if by_medians else None
-    own_warnings = [
-        "The twin's inertias are the nominal URDF's: the Python bindings have no inertial regressor, so the "
-        "identification fits no mass, centre of mass or inertia, and an inertial error of the model is in the "
-        "identified friction and in the base condition's controller model error.",
-        *[f"The twin's condition: {note}." for note in condition_notes],
-    ]
+    own_warnings = [f"The twin's condition: {note}." for note in condition_notes]
     own_warnings += [f"{r.law}: no trial met the constraints; it is not ranked ({r.summary})" for r in rows if not r.feasible]
     own_warnings += [
         f"{r.law}: its tuned gains diverged on {r.diverged_draws} of {heldout_draws} held-out draws; ranked after "
@@ -675,7 +684,7 @@ def _heldout(results, twin, robot, base, twin_robot, cond, draw_seeds, *, period
     for s in draw_seeds:
         draw_condition, friction = draw_twin(twin, robot, base, s)
         path = (out / f"draw-{s}.urdf").resolve()
-        _write(path, friction_urdf(_model(robot).urdf, friction))
+        _write(path, friction_urdf(twin_urdf(twin, robot), friction))
         draws.append((s, draw_condition, _robot_from(path, robot)))
     # Complete configurations, one sweep per robot (the twin's, each draw's): a sweep item with a complete condition
     # is taken as a complete configuration, which names its robot by description only, so the Robot object goes
@@ -737,6 +746,14 @@ def _write_report(rec: Recommendation, robot, base: dict) -> None:
     _ranking_figure(rec, rec.out / "ranking.png")
     _twin_figure(rec.twin, robot, base, rec.out / "twin.png")
     s = rec.settings
+    if rec.twin.inertia is None:
+        bodies = "its own inertias (the log gave none: see the warnings)"
+    else:
+        bodies = (
+            "the identified inertias, the consistent estimate, which every draw keeps; a body's mass that the log does "
+            "not determine, most of them, since joint torques determine only combinations, is the estimate's split, "
+            "leaning on the nominal model,"
+        )
     lines = [
         "# Recommended law from the arm's log",
         "",
@@ -756,8 +773,8 @@ def _write_report(rec: Recommendation, robot, base: dict) -> None:
         "## The identified twin",
         "",
         f"Condition `twin/condition.json` (base `{base['name']}`, `friction_scale` 1, no friction floor), robot "
-        "`twin/robot.urdf` (the nominal URDF with each joint's friction in `<dynamics damping friction>`), every "
-        "value with its standard error in `twin/estimate.json`.",
+        f"`twin/robot.urdf` (the nominal URDF with {bodies} and each joint's friction in `<dynamics damping "
+        "friction>`), every value with its standard error in `twin/estimate.json`.",
         "",
         "| parameter | identified | standard error | determined | base condition |",
         "|---|---:|---:|---|---:|",
@@ -820,6 +837,14 @@ def _parameter_rows(twin: TwinEstimate, robot, base: dict) -> list:
         for j in twin.friction.joints:
             rows.append(est(f"{j.joint} viscous b (N m s/rad)", j.viscous, at_base[j.joint]["damping"]))
             rows.append(est(f"{j.joint} Coulomb f_c (N m)", j.coulomb, at_base[j.joint]["friction"]))
+    inertia = twin.inertia
+    if inertia is not None:
+        nominal = {j.name: j.mass for j in _model(robot).joints}
+        for body in inertia.bodies:
+            rows.append(est(f"{body.joint} body mass (kg)", body.mass, nominal[body.joint]))
+        rows.append(("inertial base parameters determined", f"{inertia.excited} of {len(inertia.base)}", "-", "-", "-"))
+        rms = inertia.residual_rms
+        rows.append(("torque RMS the model leaves on the log (N m)", f"{rms['consistent']:.4g}", "-", "-", f"{rms['nominal']:.4g} (nominal, no friction)"))
     return rows
 
 

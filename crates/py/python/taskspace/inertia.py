@@ -251,7 +251,8 @@ def identify_inertia_and_delay(
     replicates: int = 200,
     seed: int = 0,
 ) -> tuple:
-    """``(InertiaEstimate, DelayEstimate)``, each found on the other: the delay (:func:`taskspace.twin.identify_delay`)
+    """``(InertiaEstimate, DelayEstimate)``, each found on the other (``(None, the delay on the nominal model)`` for a
+    log :func:`too_short` for the inertias): the delay (:func:`taskspace.twin.identify_delay`)
     compares the torque the motion needs with the one delivered, so an inertial error of the model shifts it (on
     the default arm with bodies 10-25 % off, the nominal model's lag is 3 samples where the true one is 2, chosen
     by half the replicates), and the inertias need the motion aligned with the torques. So: the delay on the nominal
@@ -260,10 +261,10 @@ def identify_inertia_and_delay(
     and at 0 otherwise, as :func:`taskspace.twin.identify_friction` is by :func:`taskspace.twin.identify_twin`; only
     the last delay's and inertias' warnings are issued."""
     model = _model_of(robot)
-    why = too_short(log, max_lag)
-    if why:
-        raise ValueError(f"identify_inertia_and_delay: {why}")
+    _checked_log(log, model)
     options = dict(coulomb_smoothing=coulomb_smoothing, seed=seed)
+    if too_short(log, max_lag):
+        return None, identify_delay(log, model, max_lag=max_lag, replicates=replicates, **options)
 
     def quietly(f, *args, **kwargs):
         with warnings.catch_warnings(record=True) as caught:

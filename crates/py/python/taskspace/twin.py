@@ -48,8 +48,9 @@ Conventions shared by the estimators:
   (``q_measured``, ``v_measured`` of a run), as does a loop that logs :meth:`taskspace.Plant.measure`.
 - :func:`identify_twin` identifies the inertias (:func:`taskspace.inertia.identify_inertia`, every body jointly with
   each joint's friction, the log aligned by the delay, and the delay on the identified model) and then the friction
-  on the residual of the identified model, so that an inertial error of the nominal model does not end up in the friction. :func:`identify_friction`
-  by itself fits the residual of whatever model it is given (the nominal one, if that is what it gets).
+  on the residual of the identified model, so that an inertial error of the nominal model does not end up in the
+  friction. :func:`identify_friction` by itself fits the residual of whatever model it is given (the nominal one,
+  if that is what it gets).
 """
 
 from __future__ import annotations
@@ -288,9 +289,9 @@ def identify_twin(
     determined; a log too short for them keeps the nominal ones, :func:`taskspace.inertia.too_short`), the friction
     on the residual of the identified model (its per-joint checks, at its shorter smoothing window, which the
     nonlinear Coulomb term needs; its standard errors at least the joint fit's, which has the inertias' uncertainty
-    in it: :func:`taskspace.inertia.with_inertial_uncertainty`), the actuator (its command saturated at ``torque_limit_scale`` x the effort limits, the plant's). A part whose
-    signal the log
-    lacks (no ``tau``: no inertias, no friction and no delay; no ``tau_cmd``: no actuator) is ``None`` with the reason in
+    in it: :func:`taskspace.inertia.with_inertial_uncertainty`), the actuator (its command saturated at
+    ``torque_limit_scale`` x the effort limits, the plant's). A part whose signal the log lacks (no ``tau``: no
+    inertias, no friction and no delay; no ``tau_cmd``: no actuator) is ``None`` with the reason in
     ``not_identified`` and a :class:`TwinWarning`; any other problem with the log is an error."""
     from .inertia import identify_inertia_and_delay, with_inertial_uncertainty
     from .inertia import too_short as inertia_too_short
@@ -308,16 +309,13 @@ def identify_twin(
             why = f"{log.source}: no measured torque: the inertias, friction and the delay cannot be identified"
             not_identified.update(inertia=why, friction=why, delay=why)
         else:
-            short = inertia_too_short(log, max_delay_samples)
-            if short:
-                not_identified["inertia"] = short
-                delay = identify_delay(log, model, max_lag=max_delay_samples, coulomb_smoothing=coulomb_smoothing, **options)
-            else:
-                inertia, delay = identify_inertia_and_delay(log, model, max_lag=max_delay_samples, coulomb_smoothing=coulomb_smoothing, **options)
+            inertia, delay = identify_inertia_and_delay(log, model, max_lag=max_delay_samples, coulomb_smoothing=coulomb_smoothing, **options)
             lag = delay.samples if delay.determined else 0
-            identified = model if inertia is None else inertia.model(model)
-            friction = identify_friction(log, identified, delay_samples=lag, coulomb_smoothing=coulomb_smoothing, **options)
-            if inertia is not None:
+            if inertia is None:
+                not_identified["inertia"] = inertia_too_short(log, max_delay_samples)
+                friction = identify_friction(log, model, delay_samples=lag, coulomb_smoothing=coulomb_smoothing, **options)
+            else:
+                friction = identify_friction(log, inertia.model(model), delay_samples=lag, coulomb_smoothing=coulomb_smoothing, **options)
                 friction = with_inertial_uncertainty(friction, inertia)
         if log.tau_cmd is None or log.tau is None:
             missing = "commanded" if log.tau_cmd is None else "measured"

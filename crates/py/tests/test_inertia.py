@@ -198,6 +198,11 @@ def test_the_twins_friction_is_not_the_inertial_error():
     assert twin.delay.samples == ARM_TRUTH["delay"] and twin.inertia is not None
     assert max(error(twin.friction)) < 0.1
     assert max(error(on_nominal)) > 3 * max(error(twin.friction))
+    # Its standard errors have the inertias' uncertainty in them (the joint fit's), and cover its errors.
+    n = nominal.model.nv
+    for i, (j, b, f) in enumerate(zip(twin.friction.joints, viscous, coulomb)):
+        assert j.viscous.std_error >= twin.inertia.friction_std_error[i] and j.coulomb.std_error >= twin.inertia.friction_std_error[n + i]
+        assert abs(j.viscous.value - b) <= 4 * j.viscous.std_error + 0.02 * b and abs(j.coulomb.value - f) <= 4 * j.coulomb.std_error + 0.02 * f, j
 
 
 def test_the_twins_urdf_has_the_identified_inertias_and_friction_and_its_report_says_so():

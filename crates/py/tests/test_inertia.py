@@ -246,6 +246,10 @@ def test_an_arm_held_still_determines_no_inertia():
     ts.Model.from_urdf_string(inertia_urdf(arm.model.urdf, est.model(arm)))
     with pytest.raises(ts.TaskspaceError, match="no least-squares estimate"):
         est.model(arm, "least-squares")
+    with pytest.raises(ts.TaskspaceError, match="estimator must be 'consistent' or 'least-squares'"):
+        est.model(arm, "ols")
+    with pytest.raises(ts.TaskspaceError, match="the estimate is of the joints"):
+        est.model(ts.Robot.bundled("panda"))
 
 
 def test_a_log_where_only_the_first_joint_moves_determines_only_what_that_motion_shows():

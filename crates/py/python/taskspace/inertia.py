@@ -154,7 +154,12 @@ class InertiaEstimate:
             parameters = self.least_squares
         else:
             raise _native.TaskspaceError(f"InertiaEstimate.model: estimator must be 'consistent' or 'least-squares', got {estimator!r}")
-        return _native.model_with_inertial_parameters(_model_of(robot), np.array(parameters, float))
+        model = _model_of(robot)
+        if tuple(model.joint_names) != self.joint_names:
+            raise _native.TaskspaceError(
+                f"InertiaEstimate.model: the estimate is of the joints {list(self.joint_names)}, the robot's are {model.joint_names}"
+            )
+        return _native.model_with_inertial_parameters(model, np.array(parameters, float))
 
 
 def identify_inertia(

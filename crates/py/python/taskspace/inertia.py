@@ -37,10 +37,11 @@ estimate takes it from the prior. So:
 
 - :attr:`InertiaEstimate.base`: each inertial base parameter's least-squares value and standard error (the friction
   coefficients it is fitted with are in :attr:`InertiaEstimate.parameters`; the twin's friction, with its own
-  checks of what the log determines, is :func:`taskspace.twin.identify_friction`'s). It is determined when
-  its standard error is under :data:`MAX_RELATIVE_STD_ERROR` of its natural size (the prior's: per body ``m``,
-  ``m ρ`` for a first moment, ``m ρ²`` for an inertia, ``ρ`` the nominal body's radius of gyration); a log that does not excite it (the arm too still, a joint that does not move) leaves it
-  undetermined, with a :class:`~taskspace.twin.TwinWarning`.
+  checks of what the log determines, is :func:`taskspace.twin.identify_friction`'s). It is determined when its
+  standard error is under :data:`MAX_RELATIVE_STD_ERROR` of its natural size (the prior's: per body ``m``, ``m ρ``
+  for a first moment, ``m ρ²`` for an inertia, ``ρ`` the nominal body's radius of gyration; for a combination the
+  root sum of squares of its coefficients times those); a log that does not excite it (the arm too still, a joint
+  that does not move) leaves it undetermined, with a :class:`~taskspace.twin.TwinWarning`.
 - :attr:`InertiaEstimate.bodies`: each body's mass, centre of mass and inertia about it, of the consistent
   estimate, with its bootstrap standard errors. A number is determined only when every parameter it is made of is
   a base parameter by itself (enters the torques in no combination) and is determined; the others are the
@@ -50,6 +51,12 @@ estimate takes it from the prior. So:
   property of the arm, so it gets no warning of its own; what a log fails to excite is in the base parameters'.
 - :attr:`InertiaEstimate.residual_rms`: the RMS torque the nominal model (without friction), the least-squares and
   the consistent estimate leave on the log: what the identification improved.
+
+**With the delay.** :func:`identify_inertia_and_delay` finds the delay and the inertias each on the other (what
+:func:`taskspace.twin.identify_twin` runs); a log :func:`too_short` for the smoother and the bootstrap keeps the
+nominal inertias. On 8 s of the bundled arms with bodies 10-25 % off the nominal ones (``crates/py/tests/
+test_inertia.py``) the consistent estimate's M(q) is within 0.1 % (default arm), 0.07 % (Panda) and 0.7 % (iiwa) of
+the truth's where the log went, against the nominal model's 15 %, 14 % and 11 %.
 """
 
 from __future__ import annotations

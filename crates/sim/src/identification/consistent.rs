@@ -281,6 +281,49 @@ mod tests {
     }
 
     #[test]
+    fn a_start_other_than_the_prior_reaches_the_same_estimate() {
+        // Clean torques of the truth at random states; the prior is a perturbed model, the other start the truth.
+        use rand::{Rng, SeedableRng};
+        let truth = taskspace_dynamics::Model::from_urdf_str(crate::robot::DEFAULT_ARM_URDF).unwrap();
+        let nominal = crate::perturb_model(&truth, 0.2, 3).unwrap();
+        let n = truth.nv();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut data = super::super::Dataset { joints: n, coulomb_width: 0.05, ..Default::default() };
+        let mut work = taskspace_dynamics::Data::new(&truth);
+        for k in 0..400 {
+            let mut r = |s: f64| (0..n).map(|_| rng.gen_range(-s..s)).collect::<Vec<f64>>();
+            let (q, v, a) = (r(1.0), r(2.0), r(5.0));
+            let tau = taskspace_dynamics::rnea(&truth, &mut work, &q, &v, &a).unwrap().as_slice().to_vec();
+            data.t.push(k as f64);
+            data.q.extend(q);
+            data.v.extend(v);
+            data.a.extend(a);
+            data.tau.extend(tau);
+        }
+        let normal = NormalEquations::from_dataset(&truth, &data).unwrap();
+        let with_friction = |m: &taskspace_dynamics::Model| {
+            let mut p = taskspace_dynamics::model_parameters(m);
+            p.extend(std::iter::repeat(0.0).take(2 * n));
+            p
+        };
+        let (prior, start) = (with_friction(&nominal), with_friction(&truth));
+        let config = ConsistentConfig::default();
+        let from_prior = consistent_estimate(&normal, &prior, n, &config).unwrap();
+        let from_start = consistent_estimate_from(&normal, &prior, &start, n, &config).unwrap();
+        let cost = |p: &[f64]| normal.residual(&DVector::from_column_slice(p));
+        let (a, b) = (cost(&from_prior), cost(&from_start));
+        assert!((a - b).abs() <= 1e-6 * normal.tau_squared, "{a} vs {b} of {}", normal.tau_squared);
+        // Started at its own answer (a warm start, as a bootstrap replicate's), it goes no further than round-off
+        // of that answer and never back up.
+        let again = consistent_estimate_from(&normal, &prior, &from_prior, n, &config).unwrap();
+        let c = cost(&again);
+        assert!(c <= a + 1e-12 * normal.tau_squared && a - c <= 1e-6 * normal.tau_squared, "{c} vs {a}");
+        // A start of the wrong length is an error that says so.
+        let err = consistent_estimate_from(&normal, &prior, &start[1..], n, &config).unwrap_err();
+        assert!(err.to_string().contains("starting parameters"), "{err}");
+    }
+
+    #[test]
     fn a_body_at_the_edge_of_the_consistent_set_starts_just_inside_it() {
         // A thin plate (I_zz = I_xx + I_yy: Σ is singular) and a point mass off the origin.
         let plate = taskspace_dynamics::Inertia::from_com(1.5, Vector3::new(0.0, 0.1, 0.0), Matrix3::from_diagonal(&Vector3::new(0.01, 0.02, 0.03)));

@@ -4,10 +4,10 @@
 //! function per algorithm of `taskspace_dynamics`, same names), [`controllers`] (`Controller`), [`sim`] (`Robot`,
 //! one experiment, the Table I runner), [`plant`] (`Plant`: the simulated robot for a controller written in
 //! Python), [`trajectory`] (`Trajectory`: the references' `x_d, ẋ_d, ẍ_d`), [`gains`] (checking gains, gains by
-//! meaning), [`characterisation`] (the actuator bench), [`excitation`] (the Fourier excitation designer) and
-//! [`mcap_read`] (MCAP logs back into arrays). The checks and the GIL handling shared by all of them live in
-//! [`arrays`]; the exceptions and the panic guard in [`errors`]. The pure-Python part of the package
-//! (`python/taskspace/`) imports from here.
+//! meaning), [`characterisation`] (the actuator bench and its replay against a log), [`excitation`] (the Fourier
+//! excitation designer), [`identification`] (the inertial-parameter estimators on arrays) and [`mcap_read`] (MCAP
+//! logs back into arrays). The checks and the GIL handling shared by all of them live in [`arrays`]; the exceptions
+//! and the panic guard in [`errors`]. The pure-Python part of the package (`python/taskspace/`) imports from here.
 
 mod arrays;
 mod characterisation;
@@ -16,6 +16,7 @@ mod dynamics;
 mod errors;
 mod excitation;
 mod gains;
+mod identification;
 mod mcap_read;
 mod model;
 mod plant;
@@ -43,6 +44,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     gains::register(m)?;
     characterisation::register(m)?;
     excitation::register(m)?;
+    identification::register(m)?;
     m.add_function(wrap_pyfunction!(mcap_read::read_mcap, m)?)?;
     Ok(())
 }

@@ -126,21 +126,29 @@ PANDA = ts.condition(
 )
 
 
+# 12 s of motion: the twin identifies the inertias too (under 2.1 s at 500 Hz a log is too short for them, and the
+# twin keeps the nominal ones) and fits the friction on their residual, which is as good as the nominal model's
+# (here the truth's) only where the log excites the inertias well.
+LOG_SECONDS = 12.0
+
+
 @pytest.fixture(scope="module")
 def arm_log():
-    return excited_log(ts.Robot.default_arm(), ARM)
+    return excited_log(ts.Robot.default_arm(), ARM, seconds=LOG_SECONDS)
 
 
 @pytest.fixture(scope="module")
 def panda_log():
-    return excited_log(ts.Robot.bundled("panda"), PANDA, amplitude=0.25)
+    return excited_log(ts.Robot.bundled("panda"), PANDA, amplitude=0.25, seconds=LOG_SECONDS)
 
 
 def test_the_default_arms_twin_is_the_simulators(arm_log):
     arm = ts.Robot.default_arm()
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", TwinWarning)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", TwinWarning)
         twin = identify_twin(arm_log, arm)
+    # Everything is determined but some of the inertias' base parameters, which the motion does not all excite.
+    assert [str(w.message) for w in caught] == [w for w in twin.warnings if ": inertia: the log does not determine" in w]
     print(f"T_v {twin.actuator.time_constant}, sigma_q {twin.sensors.q_noise_std}, sigma_v {twin.sensors.v_noise_std}, delay {twin.delay}")
     assert within(twin.actuator.time_constant.value, ARM_TRUTH["valve"], 0.01)
     assert twin.actuator.relative_misfit < 1e-3
@@ -174,10 +182,12 @@ def test_the_pandas_twin_is_the_simulators(panda_log):
 
 def test_the_sarcos_arms_twin_says_its_servo_is_not_a_first_order_lag_and_has_the_sarcos_sensors():
     arm = ts.Robot.default_arm()
-    log = excited_log(arm, "sarcos", seconds=1.5)
+    log = excited_log(arm, "sarcos", seconds=LOG_SECONDS)
     with pytest.warns(TwinWarning, match="not a first-order lag of the command") as caught:
         twin = identify_twin(log, arm)
-    assert len(caught) == 1, [str(w.message) for w in caught]
+    # and the inertias' base parameters that the sarcos sensors' noise leaves undetermined
+    others = [str(w.message) for w in caught if ": inertia: the log does not determine" not in str(w.message)]
+    assert len(others) == 1, others
     actuator = twin.actuator
     bench = np.median([ts.characterise(j, "blocked", condition="sarcos").bandwidth_hz for j in (1, 3, 5)])
     print(f"equivalent {actuator.bandwidth_hz:.1f} Hz ({actuator.time_constant}), bench {bench:.1f} Hz, misfit "

@@ -298,6 +298,21 @@ def replay_actuator(model: Model, condition: str, period: float, q: F64, v: F64,
 def design_excitation(
     model: Model, moving: Sequence[bool], hold: Sequence[float], start_at_rest: bool, config: str, coulomb_width: float, seed: int
 ) -> str: ...
+def identify_inertial_parameters(
+    model: Model,
+    q: F64,
+    v: F64,
+    a: F64,
+    tau: F64,
+    *,
+    coulomb_width: float = 0.05,
+    prior: Optional[F64] = None,
+    prior_weight: float = 1e-4,
+    blocks: Optional[Sequence[int]] = None,
+    draws: Optional[F64] = None,
+    seed: int = 0,
+) -> dict[str, Any]: ...
+def model_with_inertial_parameters(model: Model, parameters: F64) -> Model: ...
 def table_markdown(table: str) -> str: ...
 def table_csv(table: str) -> str: ...
 def table_json(table: str) -> str: ...

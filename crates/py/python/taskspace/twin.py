@@ -1,5 +1,6 @@
-"""The twin of an arm from its own log, beyond the rigid-body inertias: joint friction, the actuator's lag, the
-sensors' noise and the sensing delay, each with its own estimator and uncertainty (issue 19, item 2).
+"""The twin of an arm from its own log: joint friction, the actuator's lag, the sensors' noise and the sensing
+delay, each with its own estimator and uncertainty, and the rigid-body inertias (:mod:`taskspace.inertia`) (issue
+19, item 2).
 
 Every estimator takes a :class:`taskspace.logs.JointLog` and the arm's nominal model (a :class:`taskspace.Robot`
 or :class:`taskspace.Model`); :func:`identify_twin` runs them all and returns a :class:`TwinEstimate`, which turns
@@ -47,9 +48,11 @@ Conventions shared by the estimators:
 - The log's ``q`` and ``v`` must be what the sensors delivered (as a real arm's controller logs them), not a
   simulation's truth: :meth:`JointLog.from_run` and taskspace's MCAP logs give the measured ones
   (``q_measured``, ``v_measured`` of a run), as does a loop that logs :meth:`taskspace.Plant.measure`.
-- The inertias are the nominal model's: the Python bindings expose no inertial regressor, so friction is fitted to
-  the residual of the nominal inverse dynamics, not jointly with the base parameters (an inertial error of the
-  model ends up in the friction residual).
+- :func:`identify_twin` identifies the inertias (:func:`taskspace.inertia.identify_inertia`, every body jointly with
+  each joint's friction, the log aligned by the delay, and the delay on the identified model) and then the friction
+  on the residual of the identified model, so that an inertial error of the nominal model does not end up in the
+  friction. :func:`identify_friction` by itself fits the residual of whatever model it is given (the nominal one,
+  if that is what it gets).
 """
 
 from __future__ import annotations
@@ -58,13 +61,16 @@ import json
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Any, Mapping, Optional, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
 
 import numpy as np
 
 from . import _native
 from .logs import JointLog
 from .sim import _condition
+
+if TYPE_CHECKING:
+    from .inertia import InertiaEstimate
 
 __all__ = [
     "ActuatorEstimate",
@@ -243,7 +249,8 @@ class DelayEstimate:
 @dataclass(frozen=True)
 class TwinEstimate:
     """Everything :func:`identify_twin` identified. A part whose signals the log lacks is ``None``, with why in
-    ``not_identified``; ``warnings`` repeats every :class:`TwinWarning` issued."""
+    ``not_identified``; ``warnings`` repeats every :class:`TwinWarning` issued. ``inertia`` is the rigid bodies'
+    estimate (:class:`taskspace.inertia.InertiaEstimate`; the twin's model is ``inertia.model(robot)``)."""
 
     joint_names: tuple
     sample_period: float
@@ -253,6 +260,7 @@ class TwinEstimate:
     delay: Optional[DelayEstimate]
     not_identified: dict
     warnings: tuple
+    inertia: Optional["InertiaEstimate"] = None
     hydraulic: Optional[HydraulicEstimate] = None
 
     @property
@@ -327,16 +335,22 @@ def identify_twin(
     seed: int = 0,
 ) -> TwinEstimate:
     """Runs every estimator on ``log`` with ``robot``'s nominal model (a :class:`Robot` or :class:`Model`): the
-    sensors, the delay, the friction with the motion aligned by the delay (none when the delay is not determined),
-    the actuator (its command saturated at ``torque_limit_scale`` x the effort limits, the plant's) as the
-    first-order valve and, when that is no first-order lag (misfit above :data:`MAX_FIRST_ORDER_MISFIT`), as the
-    hydraulic servo (:func:`identify_hydraulic`, with ``hydraulic``'s other numbers, default the ``sarcos``
-    preset's, replayed at the :func:`plant_rate` the twin will run at from ``base_plant_rate_hz``, the base
-    condition's; the twin takes the one that reproduces the log better,
-    :attr:`TwinEstimate.actuator_kind`). A part whose
-    signal the log
-    lacks (no ``tau``: no friction and no delay; no ``tau_cmd``: no actuator) is ``None`` with the reason in
+    sensors, the delay and the inertias, each on the other (:func:`taskspace.inertia.identify_inertia_and_delay`:
+    the inertias fitted jointly with friction, the motion aligned by the delay, none when the delay is not
+    determined; a log too short for them keeps the nominal ones, :func:`taskspace.inertia.too_short`), the friction
+    on the residual of the identified model (its per-joint checks, at its shorter smoothing window, which the
+    nonlinear Coulomb term needs; its standard errors at least the joint fit's, which has the inertias' uncertainty
+    in it: :func:`taskspace.inertia.with_inertial_uncertainty`), the actuator (its command saturated at
+    ``torque_limit_scale`` x the effort limits, the plant's) as the first-order valve and, when that is no
+    first-order lag (misfit above :data:`MAX_FIRST_ORDER_MISFIT`), as the hydraulic servo
+    (:func:`identify_hydraulic`, with ``hydraulic``'s other numbers, default the ``sarcos`` preset's, replayed at
+    the :func:`plant_rate` the twin will run at from ``base_plant_rate_hz``, the base condition's; the twin takes
+    the one that reproduces the log better, :attr:`TwinEstimate.actuator_kind`). A part whose signal the log lacks
+    (no ``tau``: no inertias, no friction and no delay; no ``tau_cmd``: no actuator) is ``None`` with the reason in
     ``not_identified`` and a :class:`TwinWarning`; any other problem with the log is an error."""
+    from .inertia import identify_inertia_and_delay, with_inertial_uncertainty
+    from .inertia import too_short as inertia_too_short
+
     model = _model_of(robot)
     _checked_log(log, model)
     issued: list = []
@@ -345,15 +359,20 @@ def identify_twin(
         warnings.simplefilter("always", TwinWarning)
         options = dict(replicates=replicates, seed=seed)
         sensors = identify_sensors(log, model, **options)
-        delay = friction = actuator = servo = None
+        delay = friction = actuator = inertia = servo = None
         lag = 0
         if log.tau is None:
-            why = f"{log.source}: no measured torque: friction and the delay cannot be identified"
-            not_identified.update(friction=why, delay=why)
+            why = f"{log.source}: no measured torque: the inertias, friction and the delay cannot be identified"
+            not_identified.update(inertia=why, friction=why, delay=why)
         else:
-            delay = identify_delay(log, model, max_lag=max_delay_samples, coulomb_smoothing=coulomb_smoothing, **options)
+            inertia, delay = identify_inertia_and_delay(log, model, max_lag=max_delay_samples, coulomb_smoothing=coulomb_smoothing, **options)
             lag = delay.samples if delay.determined else 0
-            friction = identify_friction(log, model, delay_samples=lag, coulomb_smoothing=coulomb_smoothing, **options)
+            if inertia is None:
+                not_identified["inertia"] = inertia_too_short(log, max_delay_samples)
+                friction = identify_friction(log, model, delay_samples=lag, coulomb_smoothing=coulomb_smoothing, **options)
+            else:
+                friction = identify_friction(log, inertia.model(model), delay_samples=lag, coulomb_smoothing=coulomb_smoothing, **options)
+                friction = with_inertial_uncertainty(friction, inertia)
         if log.tau_cmd is None or log.tau is None:
             missing = "commanded" if log.tau_cmd is None else "measured"
             not_identified["actuator"] = f"{log.source}: no {missing} torque: the actuator cannot be identified"
@@ -387,6 +406,7 @@ def identify_twin(
         not_identified=not_identified,
         warnings=tuple(issued),
         hydraulic=servo,
+        inertia=inertia,
     )
 
 
@@ -401,8 +421,9 @@ def identify_friction(
     seed: int = 0,
 ) -> FrictionEstimate:
     """Each joint's viscous b and Coulomb f_c, in the plant's basis: the joint receives ``τ - (b q̇ + f_c tanh(q̇ /
-    v_s))`` (crates/sim/src/actuator/joints.rs), so the residual ``τ - RNEA(q, q̇, q̈)`` of the nominal model is
-    ``b q̇ + f_c tanh(q̇ / v_s)``, fitted by least squares per joint.
+    v_s))`` (crates/sim/src/actuator/joints.rs), so the residual ``τ - RNEA(q, q̇, q̈)`` of ``robot``'s model (the
+    nominal one, or the identified one :func:`identify_twin` gives it) is ``b q̇ + f_c tanh(q̇ / v_s)``, fitted by
+    least squares per joint.
 
     ``q̇`` and ``q̈`` come from a Savitzky-Golay smoother of ``q`` (quartic over ``window`` seconds), and the
     delivered torque ``tau`` goes through the same smoother so that both sides of the equation see the same

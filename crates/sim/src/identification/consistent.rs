@@ -117,7 +117,7 @@ pub fn log_cholesky_from_consistent(p: &[f64; 10]) -> Option<[f64; 10]> {
 }
 
 /// Parameter scales of `D` (see the module documentation) from the nominal full parameter vector.
-fn prior_scales(nominal: &[f64], bodies: usize) -> Vec<f64> {
+pub fn prior_scales(nominal: &[f64], bodies: usize) -> Vec<f64> {
     let mut d = vec![1.0; nominal.len()];
     for b in 0..bodies {
         let p: [f64; 10] = nominal[10 * b..10 * b + 10].try_into().unwrap_or([0.0; 10]);
@@ -140,17 +140,34 @@ fn prior_scales(nominal: &[f64], bodies: usize) -> Vec<f64> {
 /// must be consistent (one at the edge of the consistent set starts just inside it:
 /// [`log_cholesky_from_consistent`]).
 pub fn consistent_estimate(normal: &NormalEquations, nominal: &[f64], bodies: usize, config: &ConsistentConfig) -> Result<Vec<f64>, SimError> {
+    consistent_estimate_from(normal, nominal, nominal, bodies, config)
+}
+
+/// [`consistent_estimate`] with the prior `nominal` but Levenberg-Marquardt started from `start` (same layout,
+/// consistent bodies): a bootstrap replicate starts from the estimate on the whole data set, a few steps from its
+/// own, instead of from the prior.
+pub fn consistent_estimate_from(
+    normal: &NormalEquations,
+    nominal: &[f64],
+    start: &[f64],
+    bodies: usize,
+    config: &ConsistentConfig,
+) -> Result<Vec<f64>, SimError> {
     let p = nominal.len();
     if normal.rhs.len() != p || p < 10 * bodies {
         return Err(SimError::DimensionMismatch { what: "nominal parameters", expected: normal.rhs.len(), got: p });
     }
+    if start.len() != p {
+        return Err(SimError::DimensionMismatch { what: "starting parameters", expected: p, got: start.len() });
+    }
     // θ: log-Cholesky per body, then the friction parameters themselves.
-    let mut theta = nominal.to_vec();
+    let mut theta = start.to_vec();
     for b in 0..bodies {
-        let pb: [f64; 10] = nominal[10 * b..10 * b + 10].try_into().unwrap_or([0.0; 10]);
+        let pb: [f64; 10] = start[10 * b..10 * b + 10].try_into().unwrap_or([0.0; 10]);
+        let which = if start == nominal { "nominal" } else { "starting" };
         let t = log_cholesky_from_consistent(&pb).ok_or_else(|| {
             SimError::InvalidConfig(format!(
-                "the nominal body {b} is not physically consistent (smallest pseudo-inertia eigenvalue {:e})",
+                "the {which} body {b} is not physically consistent (smallest pseudo-inertia eigenvalue {:e})",
                 pseudo_inertia_min_eigenvalue(&pb)
             ))
         })?;
@@ -261,6 +278,49 @@ mod tests {
         bad[0] = -1.0;
         assert!(log_cholesky_from_parameters(&bad).is_none());
         assert!(log_cholesky_from_consistent(&bad).is_none());
+    }
+
+    #[test]
+    fn a_start_other_than_the_prior_reaches_the_same_estimate() {
+        // Clean torques of the truth at random states; the prior is a perturbed model, the other start the truth.
+        use rand::{Rng, SeedableRng};
+        let truth = taskspace_dynamics::Model::from_urdf_str(crate::robot::DEFAULT_ARM_URDF).unwrap();
+        let nominal = crate::perturb_model(&truth, 0.2, 3).unwrap();
+        let n = truth.nv();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut data = super::super::Dataset { joints: n, coulomb_width: 0.05, ..Default::default() };
+        let mut work = taskspace_dynamics::Data::new(&truth);
+        for k in 0..400 {
+            let mut r = |s: f64| (0..n).map(|_| rng.gen_range(-s..s)).collect::<Vec<f64>>();
+            let (q, v, a) = (r(1.0), r(2.0), r(5.0));
+            let tau = taskspace_dynamics::rnea(&truth, &mut work, &q, &v, &a).unwrap().as_slice().to_vec();
+            data.t.push(k as f64);
+            data.q.extend(q);
+            data.v.extend(v);
+            data.a.extend(a);
+            data.tau.extend(tau);
+        }
+        let normal = NormalEquations::from_dataset(&truth, &data).unwrap();
+        let with_friction = |m: &taskspace_dynamics::Model| {
+            let mut p = taskspace_dynamics::model_parameters(m);
+            p.extend(std::iter::repeat(0.0).take(2 * n));
+            p
+        };
+        let (prior, start) = (with_friction(&nominal), with_friction(&truth));
+        let config = ConsistentConfig::default();
+        let from_prior = consistent_estimate(&normal, &prior, n, &config).unwrap();
+        let from_start = consistent_estimate_from(&normal, &prior, &start, n, &config).unwrap();
+        let cost = |p: &[f64]| normal.residual(&DVector::from_column_slice(p));
+        let (a, b) = (cost(&from_prior), cost(&from_start));
+        assert!((a - b).abs() <= 1e-6 * normal.tau_squared, "{a} vs {b} of {}", normal.tau_squared);
+        // Started at its own answer (a warm start, as a bootstrap replicate's), it goes no further than round-off
+        // of that answer and never back up.
+        let again = consistent_estimate_from(&normal, &prior, &from_prior, n, &config).unwrap();
+        let c = cost(&again);
+        assert!(c <= a + 1e-12 * normal.tau_squared && a - c <= 1e-6 * normal.tau_squared, "{c} vs {a}");
+        // A start of the wrong length is an error that says so.
+        let err = consistent_estimate_from(&normal, &prior, &start[1..], n, &config).unwrap_err();
+        assert!(err.to_string().contains("starting parameters"), "{err}");
     }
 
     #[test]

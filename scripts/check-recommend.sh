@@ -28,12 +28,13 @@ out = Path(sys.argv[1])
 BUDGET = dict(trials=20, train_seeds=(1, 2), heldout_draws=10, periods=(4.0, 2.0), trajectory={"cycles": 1}, seed=0)
 # case: (arm, true plant, its seed, excitation amplitude, the base condition recommend is given: what the log
 # cannot show, the controller's model error, is the user's to state, and a hydraulic arm's SL controller uses the
-# identified model of `sarcos`)
+# identified model of `sarcos`; the Panda's hydraulic plant is seed 41 because seed 37 draws a delay of 3 periods,
+# under which the stiff PD that makes the log, not the pipeline, saturates the Panda's joints)
 CASES = {
     "sarcos": ("sarcos", true_plant, 19, 0.2, "hydraulic"),
     "panda": ("panda", true_plant, 23, 0.25, "hydraulic"),
     "sarcos-hydraulic": ("sarcos", true_hydraulic_plant, 31, 0.2, "sarcos"),
-    "panda-hydraulic": ("panda", true_hydraulic_plant, 37, 0.2, "sarcos"),
+    "panda-hydraulic": ("panda", true_hydraulic_plant, 41, 0.2, "sarcos"),
 }
 unknown = sorted(set(sys.argv[2:]) - set(CASES))
 if unknown:

@@ -186,8 +186,10 @@ def test_what_a_twin_could_not_excite_names_the_joints_to_move():
     arm = ts.Robot.default_arm()
     with warnings.catch_warnings():
         warnings.simplefilter("error", TwinWarning)
+        # 1.5 s are too few samples for the inertias (a warning of the log's length, not of its excitation)
+        warnings.filterwarnings("ignore", "excited .*: inertia: the log's .* samples are too few", TwinWarning)
         twin = identify_twin(excited_log(arm, ARM, seconds=1.5), arm, replicates=20)
-    assert not not_excited(twin) and not_excited(twin).joints == ()
+    assert twin.inertia is None and not not_excited(twin) and not_excited(twin).joints == ()
     # an arm too still for the delay, every joint's friction determined: every joint is to move
     still = dataclasses.replace(twin, delay=dataclasses.replace(twin.delay, determined=False, reason="no joint moves"))
     missing = not_excited(still)

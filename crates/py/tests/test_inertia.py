@@ -271,6 +271,15 @@ def test_a_log_where_only_the_first_joint_moves_determines_only_what_that_motion
     last = arm.model.joint_names[-1]
     assert f"{last} Izz" in undetermined or f"{last} Izz + ..." in undetermined
     assert all(math.isinf(e.std_error) for e in est.base if not e.determined)
+    # what the log could not excite names those parameters and asks to move their joints
+    from types import SimpleNamespace
+
+    from taskspace.excitation import not_excited
+
+    twin = SimpleNamespace(friction=None, inertia=est, actuator=None, hydraulic=None, delay=None, joint_names=tuple(arm.model.joint_names))
+    missing = not_excited(twin)
+    assert last in missing.joints
+    assert sum(p.startswith("inertial base parameter") for p, _ in missing.parameters) == len(undetermined)
 
 
 def test_bad_inputs_are_errors_that_name_the_array_and_its_shape():

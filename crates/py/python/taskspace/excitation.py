@@ -288,9 +288,10 @@ class NotExcited:
 
 def not_excited(twin: TwinEstimate) -> NotExcited:
     """The undetermined parameters of ``twin`` for want of motion, with their reasons: each joint's friction (a
-    joint that barely moves, a velocity that never changes sign), the valve time constant (a command that never
+    joint that barely moves, a velocity that never changes sign), the inertial base parameters the log does not
+    excite (named by their leading column, ``"<joint> Iyz"``, whose joint is to move), the valve time constant (a command that never
     changes), the hydraulic servo's bandwidth (no joint moves, a command that never changes) and the delay (an
-    arm too still). The joints to excite are those whose friction was not determined;
+    arm too still). The joints to excite are those whose friction or inertial base parameters were not determined;
     when every joint's was but the actuator or the delay was not, every joint. A signal missing from the log
     (:attr:`TwinEstimate.not_identified`) is not here: no motion gives it."""
     parameters, joints = [], []
@@ -301,6 +302,14 @@ def not_excited(twin: TwinEstimate) -> NotExcited:
                     parameters.append((f"{j.joint} {kind} friction", e.reason))
                     if j.joint not in joints:
                         joints.append(j.joint)
+    inertia = getattr(twin, "inertia", None)
+    if inertia is not None:
+        for name, e in zip(inertia.base_names, inertia.base):
+            if not e.determined:
+                parameters.append((f"inertial base parameter {name}", e.reason))
+                joint = name.split(" ", 1)[0]
+                if joint in twin.joint_names and joint not in joints:
+                    joints.append(joint)
     others = []
     if twin.actuator is not None and not twin.actuator.time_constant.determined:
         others.append(("valve time constant", twin.actuator.time_constant.reason))

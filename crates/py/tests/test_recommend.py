@@ -91,14 +91,16 @@ def true_scores(robot, condition, gains_by_law, periods, trajectory, seeds=TRUTH
     return out
 
 
-def oracle(robot, condition, budget):
-    """Every law tuned on the true plant by the same procedure and budget, scored on :data:`TRUTH_SEEDS`."""
+def oracle(robot, condition, budget, base_gains=None):
+    """Every law tuned on the true plant by the same procedure and budget, scored on :data:`TRUTH_SEEDS`
+    (``base_gains``: the tuner's starting gains, default the robot's; recommend starts from the nominal arm's)."""
     tuned = {}
     for law in ts.LAWS:
         r = tuning.tune(
             law,
             condition=condition,
             robot=robot,
+            base_gains=base_gains,
             trials=budget["trials"],
             train_seeds=budget["train_seeds"],
             heldout_seeds=TRUTH_SEEDS,

@@ -143,6 +143,35 @@ fn limits_bind_often_and_rarely_conflict() {
     assert!(conflicting < total / 8, "{conflicting} of {total} draws had conflicting limits");
 }
 
+/// Joints with an upper position limit only and no velocity limit: their acceleration is bounded on one side
+/// only, and the QP solves with the other side missing (a stand-in bound far away, 1e9 rad/s², made Clarabel
+/// report the problem dual infeasible in every constrained step).
+#[test]
+fn a_bound_on_one_side_only_is_kept() {
+    let model = sarcos();
+    let (task, gains) = (Task::default(), Gains::default());
+    let mut limits = Limits::from_model(&model, 20.0);
+    limits.torque.iter_mut().for_each(|t| *t *= 0.2);
+    limits.velocity.fill(f64::INFINITY);
+    limits.lower.fill(f64::NEG_INFINITY);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut constrained = 0;
+    for law in [Law::Acc1, Law::Khatib] {
+        let mut c = Constrained::new(law, model.clone(), task.clone(), gains.clone(), limits.clone()).unwrap();
+        for _ in 0..8 {
+            let q: Vec<f64> = gains.q_rest.iter().map(|r| r + rng.gen_range(-0.2..0.2)).collect();
+            let v: Vec<f64> = (0..7).map(|_| rng.gen_range(-0.5..0.5)).collect();
+            let x = kinematics(&model, &task, &q, &v).x;
+            let s = Sample { x_d: vec![x[0] + 0.4, x[1] - 0.3, x[2]], xdot_d: vec![0.0; 3], xddot_d: vec![0.0; 3], q, v };
+            let mut tau = vec![0.0; 7];
+            c.step(&input(&s), &mut tau).unwrap();
+            assert_within(&model, &limits, &s, &tau, &law.to_string());
+            constrained += usize::from(c.was_constrained());
+        }
+    }
+    assert!(constrained >= 8, "only {constrained} of 16 steps were constrained");
+}
+
 /// Holding the hand 0.5 m from where it is with every torque limit at half the law's largest torque: the law's
 /// command breaks them, the constrained command uses the torque it is allowed on some joint, and its task
 /// acceleration is smaller (the task gives way, the limits do not).

@@ -78,9 +78,11 @@ impl Limits {
         Ok(())
     }
 
-    /// Whether joint `i` has an acceleration bound (a finite velocity or position limit).
-    pub(crate) fn bounds_acceleration(&self, i: usize) -> bool {
-        self.velocity[i].is_finite() || self.lower[i].is_finite() || self.upper[i].is_finite()
+    /// Whether joint `i`'s acceleration is bounded above and below by [`Limits::acceleration_bounds`] (a finite
+    /// velocity limit bounds both sides, a finite upper or lower position limit one each).
+    pub(crate) fn bounds_acceleration(&self, i: usize) -> (bool, bool) {
+        let v = self.velocity[i].is_finite();
+        (v || self.lower[i].is_finite(), v || self.upper[i].is_finite())
     }
 
     /// The bounds `(lo, hi)` on `q̈_i` that keep joint `i`'s velocity and position limits at `(q, q̇)` over

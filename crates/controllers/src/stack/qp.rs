@@ -4,7 +4,7 @@
 //! ```text
 //! minimise_q̈   ½ (q̈ - q̈₀)ᵀ P (q̈ - q̈₀)
 //! subject to   -τ_max ≤ M q̈ + C + g ≤ τ_max       (joints with a torque limit)
-//!              lo ≤ q̈ ≤ hi                        (joints with a velocity or position limit, [`crate::Limits`])
+//!              lo ≤ q̈,  q̈ ≤ hi                    (each side a joint's velocity or position limits bound, [`crate::Limits`])
 //! ```
 //!
 //! The sparsity of `P` (its dense upper triangle) and of the constraint matrix (the dense rows of `M` and the
@@ -29,16 +29,14 @@ const TOLERANCE: f64 = 1e-7;
 /// The relative margin by which every bound is tightened, ten times the tolerance.
 const MARGIN: f64 = 1e-6;
 
-/// The bound (rad/s²) that stands for "none" on one side of a bounded joint.
-const FAR: f64 = 1e9;
-
 /// The QP's fixed structure and Clarabel's solver, created once.
 pub(crate) struct LimitQp {
     n: usize,
     solver: DefaultSolver<f64>,
-    /// The joints with a torque limit and with an acceleration bound, in row order.
+    /// The joints with a torque limit, with an acceleration bound above and with one below, in row order.
     torque_rows: Vec<usize>,
-    bound_rows: Vec<usize>,
+    upper_rows: Vec<usize>,
+    lower_rows: Vec<usize>,
     p_values: Vec<f64>,
     q_values: Vec<f64>,
     a_values: Vec<f64>,
@@ -47,7 +45,7 @@ pub(crate) struct LimitQp {
 
 impl std::fmt::Debug for LimitQp {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("LimitQp").field("n", &self.n).field("torque_rows", &self.torque_rows).field("bound_rows", &self.bound_rows).finish()
+        f.debug_struct("LimitQp").field("n", &self.n).field("torque_rows", &self.torque_rows).field("upper_rows", &self.upper_rows).field("lower_rows", &self.lower_rows).finish()
     }
 }
 
@@ -55,9 +53,10 @@ impl LimitQp {
     /// The structure for `n` joints and `limits` (validated).
     pub(crate) fn new(n: usize, limits: &Limits) -> Result<Self, ControlError> {
         let torque_rows: Vec<usize> = (0..n).filter(|&i| limits.torque[i].is_finite()).collect();
-        let bound_rows: Vec<usize> = (0..n).filter(|&i| limits.bounds_acceleration(i)).collect();
-        let (nt, nb) = (torque_rows.len(), bound_rows.len());
-        let rows = 2 * nt + 2 * nb;
+        let lower_rows: Vec<usize> = (0..n).filter(|&i| limits.bounds_acceleration(i).0).collect();
+        let upper_rows: Vec<usize> = (0..n).filter(|&i| limits.bounds_acceleration(i).1).collect();
+        let (nt, nu) = (torque_rows.len(), upper_rows.len());
+        let rows = 2 * nt + nu + lower_rows.len();
         // P: dense upper triangle, column by column
         let mut p_colptr = vec![0];
         let mut p_rowval = Vec::new();
@@ -66,14 +65,16 @@ impl LimitQp {
             p_colptr.push(p_rowval.len());
         }
         let p_values: Vec<f64> = (0..n).flat_map(|j| (0..=j).map(move |i| if i == j { 1.0 } else { 0.0 })).collect();
-        // A: rows [M_t; -M_t; E_b; -E_b] (t: torque-limited joints, b: bounded joints)
+        // A: rows [M_t; -M_t; E_u; -E_l] (t: torque-limited joints, u, l: joints bounded above, below)
         let mut a_colptr = vec![0];
         let mut a_rowval = Vec::new();
         for j in 0..n {
             a_rowval.extend(0..2 * nt);
-            if let Some(k) = bound_rows.iter().position(|&b| b == j) {
+            if let Some(k) = upper_rows.iter().position(|&b| b == j) {
                 a_rowval.push(2 * nt + k);
-                a_rowval.push(2 * nt + nb + k);
+            }
+            if let Some(k) = lower_rows.iter().position(|&b| b == j) {
+                a_rowval.push(2 * nt + nu + k);
             }
             a_colptr.push(a_rowval.len());
         }
@@ -97,7 +98,7 @@ impl LimitQp {
         let cones = [SupportedConeT::NonnegativeConeT(rows)];
         let solver = DefaultSolver::new(&p, &q_values, &a, &b_values, &cones, settings)
             .map_err(|e| ControlError::LimitQp { status: format!("setup failed: {e}") })?;
-        Ok(LimitQp { n, solver, torque_rows, bound_rows, p_values, q_values, a_values, b_values })
+        Ok(LimitQp { n, solver, torque_rows, upper_rows, lower_rows, p_values, q_values, a_values, b_values })
     }
 
     /// Solves for `q̈` (into `qddot`) with the metric `metric` (`None`: `P = I`; `Some(M)`: `P = M`), the
@@ -128,7 +129,7 @@ impl LimitQp {
             // q = -P q̈₀
             self.q_values[i] = -(0..n).map(|j| metric.map_or(f64::from(u8::from(i == j)), |w| w[(i, j)]) * qddot0[j]).sum::<f64>();
         }
-        let (nt, nb) = (self.torque_rows.len(), self.bound_rows.len());
+        let (nt, nu) = (self.torque_rows.len(), self.upper_rows.len());
         let mut k = 0;
         for j in 0..n {
             for &t in &self.torque_rows {
@@ -139,22 +140,26 @@ impl LimitQp {
                 self.a_values[k] = -mass[(t, j)];
                 k += 1;
             }
-            if self.bound_rows.contains(&j) {
+            if self.upper_rows.contains(&j) {
                 self.a_values[k] = 1.0;
-                self.a_values[k + 1] = -1.0;
-                k += 2;
+                k += 1;
+            }
+            if self.lower_rows.contains(&j) {
+                self.a_values[k] = -1.0;
+                k += 1;
             }
         }
-        // a missing bound (one side of a joint with only one position limit) becomes a bound too far to matter
-        let tighten = |x: f64| if x.is_finite() { x - MARGIN * (1.0 + x.abs()) } else { FAR };
+        let tighten = |x: f64| x - MARGIN * (1.0 + x.abs());
         for (r, &t) in self.torque_rows.iter().enumerate() {
             // M q̈ ≤ τ_max - h, -M q̈ ≤ τ_max + h
             self.b_values[r] = tighten(limits.torque[t] - bias[t]);
             self.b_values[nt + r] = tighten(limits.torque[t] + bias[t]);
         }
-        for (r, &j) in self.bound_rows.iter().enumerate() {
+        for (r, &j) in self.upper_rows.iter().enumerate() {
             self.b_values[2 * nt + r] = tighten(hi[j]);
-            self.b_values[2 * nt + nb + r] = tighten(-lo[j]);
+        }
+        for (r, &j) in self.lower_rows.iter().enumerate() {
+            self.b_values[2 * nt + nu + r] = tighten(-lo[j]);
         }
         let update = |e: clarabel::solver::DataUpdateError| ControlError::LimitQp { status: format!("data update failed: {e}") };
         self.solver.update_P(&self.p_values).map_err(update)?;

@@ -10,6 +10,7 @@ use crate::gains::Gains;
 use crate::law::Law;
 use crate::spectral_floor::RegularizedInertia;
 use crate::stack::limits::Limits;
+use crate::stack::metric::Metric;
 use crate::stack::qp::LimitQp;
 use crate::task::Task;
 
@@ -50,6 +51,8 @@ pub struct Constrained {
     bias: DVector<f64>,
     /// The law's torque, then the constrained one: the caller's buffer is written only on success.
     tau: DVector<f64>,
+    /// The law's `u₀ = τ₀ - C - g` and `q̈₀ = M_λ⁻¹ u₀`.
+    offset0: DVector<f64>,
     qddot0: DVector<f64>,
     qddot: DVector<f64>,
     lo: DVector<f64>,
@@ -79,6 +82,7 @@ impl Constrained {
             mass_factor: RegularizedInertia::new(n),
             bias: DVector::zeros(n),
             tau: DVector::zeros(n),
+            offset0: DVector::zeros(n),
             qddot0: DVector::zeros(n),
             qddot: DVector::zeros(n),
             lo: DVector::zeros(n),
@@ -165,8 +169,9 @@ impl TaskController for Constrained {
         let reg = &self.inner.gains().regularization;
         self.mass_factor.factor(&self.mass, reg)?;
         for i in 0..n {
-            self.qddot0[i] = self.tau[i] - self.bias[i];
+            self.offset0[i] = self.tau[i] - self.bias[i];
         }
+        self.qddot0.copy_from(&self.offset0);
         self.mass_factor.solve_in_place(self.qddot0.as_mut_slice());
         for i in 0..n {
             let (lo, hi) = self.limits.acceleration_bounds(i, q[i], v[i], input.dt);
@@ -186,20 +191,20 @@ impl TaskController for Constrained {
             tau.copy_from_slice(self.tau.as_slice());
             return Ok(());
         }
-        let mass = self.mass_factor.matrix(&self.mass);
         let metric = match self.inner.law() {
-            Law::Khatib | Law::Dyn1 | Law::Dyn2 => Some(mass),
-            _ => None,
+            Law::Khatib | Law::Dyn1 | Law::Dyn2 => Metric::InverseInertia,
+            _ => Metric::InverseInertiaSquared,
         };
         self.qp.solve(
             metric,
-            self.qddot0.as_slice(),
-            mass,
+            self.mass_factor.factor_of(),
+            self.offset0.as_slice(),
             self.bias.as_slice(),
             &self.limits,
             (self.lo.as_slice(), self.hi.as_slice()),
             self.qddot.as_mut_slice(),
         )?;
+        let mass = self.mass_factor.matrix(&self.mass);
         for i in 0..n {
             self.tau[i] = self.bias[i] + (0..n).map(|j| mass[(i, j)] * self.qddot[j]).sum::<f64>();
         }

@@ -172,6 +172,38 @@ fn a_bound_on_one_side_only_is_kept() {
     assert!(constrained >= 8, "only {constrained} of 16 steps were constrained");
 }
 
+/// The shoulder at 99.99 % of its velocity limit, either way, with torque limits at 20 % of the efforts: the
+/// command keeps every limit, and in one direction (the law's damping brakes the other) its acceleration bound
+/// binds together with the torque limits (the QP's full stage: the torque-limited solution alone breaks it).
+#[test]
+fn a_velocity_bound_binds_with_the_torque_limits() {
+    let model = sarcos();
+    let (task, gains) = (Task::default(), Gains::default());
+    let mut limits = Limits::from_model(&model, 20.0);
+    limits.torque.iter_mut().for_each(|t| *t *= 0.2);
+    let q = gains.q_rest.clone();
+    let x = kinematics(&model, &task, &q, &[0.0; 7]).x;
+    let joint = 0;
+    for law in [Law::Acc1, Law::Khatib] {
+        let mut c = Constrained::new(law, model.clone(), task.clone(), gains.clone(), limits.clone()).unwrap();
+        let mut bound = 0;
+        for sign in [1.0, -1.0] {
+            let mut v = vec![0.0; 7];
+            v[joint] = sign * 0.9999 * limits.velocity[joint];
+            let s = Sample { x_d: vec![x[0] + 0.4, x[1] - 0.3, x[2]], xdot_d: vec![0.0; 3], xddot_d: vec![0.0; 3], q: q.clone(), v };
+            let mut tau = vec![0.0; 7];
+            c.step(&input(&s), &mut tau).unwrap();
+            assert!(c.was_constrained(), "{law} joint {joint}");
+            assert_within(&model, &limits, &s, &tau, &format!("{law} joint {joint}"));
+            let a = forward_dynamics(&model, &mut Data::new(&model), &s.q, &s.v, &tau).unwrap()[joint];
+            let (lo, hi) = c.acceleration_bounds();
+            let at = |b: f64| (a - b).abs() <= 1e-4 * (1.0 + b.abs());
+            bound += usize::from(at(if sign > 0.0 { hi[joint] } else { lo[joint] }));
+        }
+        assert_eq!(bound, 1, "{law} joint {joint}: the velocity bound binds in one direction");
+    }
+}
+
 /// Holding the hand 0.5 m from where it is with every torque limit at half the law's largest torque: the law's
 /// command breaks them, the constrained command uses the torque it is allowed on some joint, and its task
 /// acceleration is smaller (the task gives way, the limits do not).

@@ -21,9 +21,11 @@
 //! step only overwrites the values in place (Clarabel's data updating; presolve and zero dropping are off so that
 //! it is allowed). An interior-point method cannot be warm-started: each solve starts from Clarabel's own
 //! initial point. Equilibration and iterative refinement are off (they cost a third of the solve on these
-//! problems; the untightened limits are checked on the result in any case). Each bound is tightened by a margin
-//! of `1e-6 (1 + |bound|)` so that the solver's tolerance (1e-7 on the duality gap and feasibility) does not
-//! cross the limit; the caller checks the untightened limits on the result.
+//! problems; the untightened limits are checked on the result in any case). Each iteration steps 0.995 of the
+//! way to the cone's boundary instead of Clarabel's 0.99: 0.3 to 0.8 fewer iterations per solve in closed loop
+//! on the default arm (0.999 saves more but fails to converge on some of the tests' random draws). Each bound
+//! is tightened by a margin of `1e-6 (1 + |bound|)` so that the solver's tolerance (1e-7 on the duality gap and
+//! feasibility) does not cross the limit; the caller checks the untightened limits on the result.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -39,6 +41,9 @@ const TOLERANCE: f64 = 1e-7;
 
 /// The relative margin by which every bound is tightened, ten times the tolerance.
 const MARGIN: f64 = 1e-6;
+
+/// The fraction of the step to the boundary of the cone that an iteration takes (Clarabel's default is 0.99).
+const STEP_FRACTION: f64 = 0.995;
 
 /// The QP's fixed structure, the two stages' solvers and the step's `M⁻¹` and `W`, created once.
 pub(crate) struct LimitQp {
@@ -94,6 +99,7 @@ impl LimitQp {
             .tol_gap_abs(TOLERANCE)
             .tol_gap_rel(TOLERANCE)
             .tol_feas(TOLERANCE)
+            .max_step_fraction(STEP_FRACTION)
             .build()
             .expect("valid Clarabel settings");
         let bounded = !upper_rows.is_empty() || !lower_rows.is_empty();

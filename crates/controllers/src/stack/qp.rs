@@ -15,8 +15,8 @@
 //! It is solved in two stages. The first has the torque limits only (on the default arm 14 unit rows: about
 //! 5 iterations and a third of the time of the full problem, whose acceleration bounds, mostly far from binding,
 //! cost the interior-point method 8 to 9 iterations on its dense rows); where its solution keeps the
-//! acceleration bounds too, it is the full problem's solution (the optimum of a relaxation that is feasible
-//! for the full problem), and only where it does not is the full problem solved. Both structures are built
+//! acceleration bounds too (untightened, see below), it is the full problem's solution (the optimum of a
+//! relaxation that is feasible for the full problem), and only where it does not is the full problem solved. Both structures are built
 //! with the law: the sparsity of `W` (its dense upper triangle) and of the constraint matrices is fixed, so each
 //! step only overwrites the values in place (Clarabel's data updating; presolve and zero dropping are off so that
 //! it is allowed). An interior-point method cannot be warm-started: each solve starts from Clarabel's own

@@ -1,7 +1,8 @@
 //! Times, in the same run on the default arm (7 joints), one RNEA call, a law's step, the same law constrained
-//! by limits with the QP active in every sample, a three-task stack (hand position > hand orientation >
-//! posture) at both levels and the metric law, and prints the times, their ratio to RNEA and the machine's
-//! load average (absolute times on a shared machine are noisy; the fastest of many interleaved rounds is kept).
+//! by limits with the QP active in every sample and over a closed-loop run where the limits bind part of the
+//! time (the mean step), a three-task stack (hand position > hand orientation > posture) at both levels and the
+//! metric law, and prints the times, their ratio to RNEA and the machine's load average (absolute times on a
+//! shared machine are noisy; the fastest of many interleaved rounds is kept).
 //!
 //! `cargo run --release -p taskspace-controllers --example stack_timing`
 
@@ -13,7 +14,7 @@ use taskspace_controllers::{
     Constrained, Gains, Law, Limits, Metric, MetricLaw, Nominal, Regularization, StackInput, StackLevel, StackTask, StepInput,
     Task, TaskController, TaskReference, TaskStack,
 };
-use taskspace_dynamics::{frame_placement, rnea, Data, Model};
+use taskspace_dynamics::{forward_dynamics, frame_placement, rnea, Data, Model};
 
 fn input<'a>(s: &'a Sample, zeros: &'a [f64], dt: f64) -> StepInput<'a> {
     StepInput::new(&s.q, &s.qdot, &s.x_d, &zeros[..3], &zeros[..3], dt)
@@ -26,8 +27,59 @@ struct Sample {
     x_d: Vec<f64>,
 }
 
+/// One step's input of a closed-loop run.
+struct RunStep {
+    q: Vec<f64>,
+    qdot: Vec<f64>,
+    x_d: [f64; 3],
+    xdot_d: [f64; 3],
+    xddot_d: [f64; 3],
+}
+
+impl RunStep {
+    fn input(&self, dt: f64) -> StepInput<'_> {
+        StepInput::new(&self.q, &self.qdot, &self.x_d, &self.xdot_d, &self.xddot_d, dt)
+    }
+}
+
+/// The inputs of a closed-loop run of `law` constrained by `limits` on the exact plant from `q_rest`: the hand
+/// on a figure-8 (±10 cm, ±5 cm, 1 s) about its rest position for 2 s at 500 Hz; and the share of its steps
+/// that were constrained.
+fn closed_loop(law: &mut Constrained, model: &Model, q_rest: &[f64], dt: f64) -> (Vec<RunStep>, f64) {
+    let mut data = Data::new(model);
+    let hand = model.frame_id("hand").expect("hand");
+    let c = frame_placement(model, &mut data, q_rest, hand).expect("fk").trans;
+    let (mut q, mut qdot) = (q_rest.to_vec(), vec![0.0; 7]);
+    let mut tau = [0.0; 7];
+    let w = 2.0 * std::f64::consts::PI;
+    let mut constrained = 0;
+    let run: Vec<RunStep> = (0..1000)
+        .map(|k| {
+            let t = k as f64 * dt;
+            let s = RunStep {
+                q: q.clone(),
+                qdot: qdot.clone(),
+                x_d: [c[0] + 0.1 * (w * t).sin(), c[1], c[2] + 0.05 * (2.0 * w * t).sin()],
+                xdot_d: [0.1 * w * (w * t).cos(), 0.0, 0.1 * w * (2.0 * w * t).cos()],
+                xddot_d: [-0.1 * w * w * (w * t).sin(), 0.0, -0.2 * w * w * (2.0 * w * t).sin()],
+            };
+            law.step(&s.input(dt), &mut tau).expect("step");
+            constrained += usize::from(law.was_constrained());
+            for _ in 0..4 {
+                let a = forward_dynamics(model, &mut data, &q, &qdot, &tau).expect("fd");
+                for i in 0..7 {
+                    qdot[i] += 0.25 * dt * a[i];
+                    q[i] += 0.25 * dt * qdot[i];
+                }
+            }
+            s
+        })
+        .collect();
+    (run, constrained as f64 / 1000.0)
+}
+
 /// The fastest round's nanoseconds per call.
-fn time(rounds: &mut [f64], samples: &[Sample], mut f: impl FnMut(&Sample)) {
+fn time<S>(rounds: &mut [f64], samples: &[S], mut f: impl FnMut(&S)) {
     let start = Instant::now();
     for s in samples {
         f(s);
@@ -65,6 +117,17 @@ fn main() {
     let mut khatib = Law::Khatib.build(model.clone(), Task::default(), gains.clone()).expect("law");
     let mut acc1_limited = Constrained::new(Law::Acc1, model.clone(), Task::default(), gains.clone(), limits.clone()).expect("law");
     let mut khatib_limited = Constrained::new(Law::Khatib, model.clone(), Task::default(), gains.clone(), limits).expect("law");
+    // the closed-loop runs: torque limits at 12 % of the efforts bind in about half of the figure-8's steps
+    let mut run_limits = Limits::from_model(&model, 20.0);
+    run_limits.torque.iter_mut().for_each(|t| *t *= 0.12);
+    let mut runs: Vec<(Constrained, Vec<RunStep>, f64)> = [Law::Acc1, Law::Khatib]
+        .into_iter()
+        .map(|law| {
+            let mut c = Constrained::new(law, model.clone(), Task::default(), gains.clone(), run_limits.clone()).expect("law");
+            let (run, share) = closed_loop(&mut c, &model, &gains.q_rest, dt);
+            (c, run, share)
+        })
+        .collect();
     let tasks = vec![
         StackTask::from_task(&Task::default(), &gains),
         StackTask::Orientation { frame: "hand".into(), kp: gains.kp_orientation, kd: gains.kd_orientation },
@@ -84,6 +147,8 @@ fn main() {
         "stack of 3, acceleration level",
         "stack of 3, torque level",
         "metric law W = M⁻¹",
+        "acc1 constrained, figure-8 run",
+        "khatib constrained, figure-8 run",
     ];
     // each constrained law is timed on the samples where its QP is active
     let active = |c: &mut Constrained| -> Vec<usize> {
@@ -124,6 +189,10 @@ fn main() {
             });
         }
         time(&mut best[7], &samples, |s| metric.step(&input(s, &zeros, dt), &mut tau).expect("step"));
+        for (k, (c, run, _)) in runs.iter_mut().enumerate() {
+            c.reset();
+            time(&mut best[8 + k], run, |s| c.step(&s.input(dt), &mut tau).expect("step"));
+        }
         std::hint::black_box(&tau);
     }
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
@@ -134,6 +203,11 @@ fn main() {
         samples.len(),
         khatib_samples.len(),
         samples.len()
+    );
+    println!(
+        "figure-8 runs (torque limits at 12 % of the efforts, 1000 steps, the mean step): constrained in {:.0} % of the steps for acc1, {:.0} % for khatib",
+        100.0 * runs[0].2,
+        100.0 * runs[1].2
     );
     println!("{:<32} {:>10} {:>8}", "", "µs", "/ rnea");
     for (name, [ns]) in names.iter().zip(&best) {

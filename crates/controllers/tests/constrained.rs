@@ -174,7 +174,8 @@ fn a_bound_on_one_side_only_is_kept() {
 
 /// The shoulder at 99.99 % of its velocity limit, either way, with torque limits at 20 % of the efforts: the
 /// command keeps every limit, and in one direction (the law's damping brakes the other) its acceleration bound
-/// binds together with the torque limits (the QP's full stage: the torque-limited solution alone breaks it).
+/// binds together with the torque limits (the QP's full problem, solved directly: the law's command breaks the
+/// bound).
 #[test]
 fn a_velocity_bound_binds_with_the_torque_limits() {
     let model = sarcos();
@@ -202,6 +203,47 @@ fn a_velocity_bound_binds_with_the_torque_limits() {
         }
         assert_eq!(bound, 1, "{law} joint {joint}: the velocity bound binds in one direction");
     }
+}
+
+/// A joint at rest at a position limit on the side the torque limits alone would accelerate it to, while the
+/// law's own command accelerates it away (no other velocity or position limit): the law's command keeps the
+/// acceleration bound (0 there), the torque-limited solution does not, and the command keeps every limit with
+/// the joint held at the limit (the QP's torque-only first stage, checked and followed by the full problem;
+/// law 4, whose torque-limited command turns a joint round here).
+#[test]
+fn a_bound_the_torque_limited_solution_breaks_binds() {
+    let model = sarcos();
+    let (task, gains) = (Task::default(), Gains::default());
+    let q = gains.q_rest.clone();
+    let x = kinematics(&model, &task, &q, &[0.0; 7]).x;
+    let s = Sample { x_d: vec![x[0] + 0.4, x[1] - 0.3, x[2]], xdot_d: vec![0.0; 3], xddot_d: vec![0.0; 3], q, v: vec![0.0; 7] };
+    let mut limits = Limits::from_model(&model, 20.0);
+    limits.torque.iter_mut().for_each(|t| *t *= 0.1);
+    limits.velocity.fill(f64::INFINITY);
+    limits.lower.fill(f64::NEG_INFINITY);
+    limits.upper.fill(f64::INFINITY);
+    let acceleration = |tau: &[f64]| forward_dynamics(&model, &mut Data::new(&model), &s.q, &s.v, tau).unwrap().clone();
+    let law = Law::Acc1;
+    let free = acceleration(&law_torque(law, &model, &task, &gains, &s));
+    let mut tau = vec![0.0; 7];
+    let mut c = Constrained::new(law, model.clone(), task.clone(), gains.clone(), limits.clone()).unwrap();
+    c.step(&input(&s), &mut tau).unwrap();
+    assert!(c.was_constrained(), "{law}");
+    let torque_limited = acceleration(&tau);
+    // a joint that the torque limits turn round (by at least 1 rad/s² each way)
+    let joint = (0..7).find(|&i| free[i] * torque_limited[i] < 0.0 && free[i].abs().min(torque_limited[i].abs()) > 1.0);
+    let joint = joint.unwrap_or_else(|| panic!("{law}: the torque limits turn no joint round ({free:?} -> {torque_limited:?})"));
+    let mut bounded = limits.clone();
+    if torque_limited[joint] > 0.0 {
+        bounded.upper[joint] = s.q[joint];
+    } else {
+        bounded.lower[joint] = s.q[joint];
+    }
+    let mut c = Constrained::new(law, model.clone(), task.clone(), gains.clone(), bounded.clone()).unwrap();
+    c.step(&input(&s), &mut tau).unwrap();
+    assert_within(&model, &bounded, &s, &tau, &format!("{law} joint {joint}"));
+    let a = acceleration(&tau)[joint];
+    assert!(a.abs() <= 1e-4, "{law} joint {joint}: q̈ = {a}, the joint is not held at its limit");
 }
 
 /// Holding the hand 0.5 m from where it is with every torque limit at half the law's largest torque: the law's

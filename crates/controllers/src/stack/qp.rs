@@ -12,11 +12,13 @@
 //!                                                          [`crate::Limits`]: rows of M⁻¹)
 //! ```
 //!
-//! It is solved in two stages. The first has the torque limits only (on the default arm 14 unit rows: about
-//! 5 iterations and a third of the time of the full problem, whose acceleration bounds, mostly far from binding,
-//! cost the interior-point method 8 to 9 iterations on its dense rows); where its solution keeps the
-//! acceleration bounds too (untightened, see below), it is the full problem's solution (the optimum of a
-//! relaxation that is feasible for the full problem), and only where it does not is the full problem solved. Both structures are built
+//! Where the law's own command keeps the acceleration bounds (it breaks torque limits only) it is solved in two
+//! stages. The first has the torque limits only (on the default arm 14 unit rows: about 5 iterations and a
+//! third of the time of the full problem, whose acceleration bounds, mostly far from binding, cost the
+//! interior-point method 8 to 9 iterations on its dense rows); where its solution keeps the acceleration bounds
+//! too (untightened, see below), it is the full problem's solution (the optimum of a relaxation that is feasible
+//! for the full problem), and only where it does not is the full problem solved. Where the law's command breaks
+//! an acceleration bound, that bound is likely to bind, and the full problem is solved directly. Both structures are built
 //! with the law: the sparsity of `W` (its dense upper triangle) and of the constraint matrices is fixed, so each
 //! step only overwrites the values in place (Clarabel's data updating; presolve and zero dropping are off so that
 //! it is allowed). An interior-point method cannot be warm-started: each solve starts from Clarabel's own
@@ -156,9 +158,12 @@ impl LimitQp {
             self.q_values[i] = -(0..n).map(|j| w(i, j) * offset0[j]).sum::<f64>();
         }
         let problem = Problem { p_values: &self.p_values, q_values: &self.q_values, inverse: &self.inverse, bias, limits };
-        if let Some(relaxed) = &mut self.relaxed {
+        let keeps_bounds = |qddot: &[f64]| (0..n).all(|i| lo[i] <= qddot[i] && qddot[i] <= hi[i]);
+        // the law's own q̈₀ first: where it breaks an acceleration bound, that bound is likely to bind
+        accelerations(&self.inverse, offset0, qddot);
+        if let Some(relaxed) = self.relaxed.as_mut().filter(|_| keeps_bounds(qddot)) {
             accelerations(&self.inverse, relaxed.solve(&problem, (lo, hi))?, qddot);
-            if (0..n).all(|i| lo[i] <= qddot[i] && qddot[i] <= hi[i]) {
+            if keeps_bounds(qddot) {
                 return Ok(());
             }
         }

@@ -211,7 +211,7 @@ impl PyController {
 }
 
 /// The `terms` dict of `Controller.step`, copied (row-major) with its shapes checked.
-struct OwnedTerms {
+pub(crate) struct OwnedTerms {
     mass_matrix: Vec<f64>,
     bias: Vec<f64>,
     x: Vec<f64>,
@@ -221,7 +221,7 @@ struct OwnedTerms {
 }
 
 impl OwnedTerms {
-    fn from_dict(f: &str, d: &Bound<'_, PyDict>, n: usize, m: usize, coordinates: usize) -> PyResult<Self> {
+    pub(crate) fn from_dict(f: &str, d: &Bound<'_, PyDict>, n: usize, m: usize, coordinates: usize) -> PyResult<Self> {
         const KEYS: [&str; 6] = ["mass_matrix", "bias", "x", "jacobian", "jdot_qdot", "jdot"];
         for key in d.keys() {
             let key: String = key.extract()?;
@@ -245,7 +245,7 @@ impl OwnedTerms {
         })
     }
 
-    fn view(&self) -> DynamicsTerms<'_> {
+    pub(crate) fn view(&self) -> DynamicsTerms<'_> {
         DynamicsTerms {
             mass_matrix: &self.mass_matrix,
             bias: &self.bias,

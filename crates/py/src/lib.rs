@@ -1,7 +1,8 @@
 //! `taskspace._native`: the Rust side of the `taskspace` Python package.
 //!
 //! Thin bindings named after the Rust modules: [`model`] (`Model`, `Joint`, `Frame`), [`dynamics`] (one
-//! function per algorithm of `taskspace_dynamics`, same names), [`controllers`] (`Controller`), [`sim`] (`Robot`,
+//! function per algorithm of `taskspace_dynamics`, same names), [`controllers`] (`Controller`), [`stack`] (`ConstrainedController`,
+//! `MetricLaw`, `TaskStack`: limits, the metric law, strict task priorities), [`sim`] (`Robot`,
 //! one experiment, the Table I runner), [`plant`] (`Plant`: the simulated robot for a controller written in
 //! Python), [`trajectory`] (`Trajectory`: the references' `x_d, ẋ_d, ẍ_d`), [`gains`] (checking gains, gains by
 //! meaning), [`characterisation`] (the actuator bench and its replay against a log), [`excitation`] (the Fourier
@@ -21,6 +22,7 @@ mod mcap_read;
 mod model;
 mod plant;
 mod sim;
+mod stack;
 mod trajectory;
 
 use pyo3::prelude::*;
@@ -41,6 +43,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<trajectory::PyTrajectory>()?;
     dynamics::register(m)?;
     sim::register(m)?;
+    stack::register(m)?;
     gains::register(m)?;
     characterisation::register(m)?;
     excitation::register(m)?;

@@ -40,7 +40,21 @@ Errors: ``ValueError`` for an argument of the wrong type, dtype or shape; :class
 """
 
 from . import actuator, dynamics, excitation, gains_file, inertia, logs, mcap_log, sim, sweeps, twin
-from ._native import Controller, Frame, Joint, Model, Plant, Robot, TaskspaceError, Trajectory, UrdfError, __version__
+from ._native import (
+    ConstrainedController,
+    Controller,
+    Frame,
+    Joint,
+    MetricLaw,
+    Model,
+    Plant,
+    Robot,
+    TaskStack,
+    TaskspaceError,
+    Trajectory,
+    UrdfError,
+    __version__,
+)
 from .dynamics import *  # noqa: F401,F403  (the algorithms, also at top level like Pinocchio's)
 from .dynamics import __all__ as _dynamics_all
 from .actuator import Characterisation, characterise
@@ -67,12 +81,14 @@ from .twin import identify_twin
 __all__ = [
     "CONDITIONS",
     "Characterisation",
+    "ConstrainedController",
     "Controller",
     "Frame",
     "Joint",
     "LAW_GROUPS",
     "LAWS",
     "McapLog",
+    "MetricLaw",
     "Metrics",
     "Model",
     "PAPER_PERIODS",
@@ -80,6 +96,7 @@ __all__ = [
     "Robot",
     "SimResult",
     "Table",
+    "TaskStack",
     "TaskspaceError",
     "Trajectory",
     "UrdfError",

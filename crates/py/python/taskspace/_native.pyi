@@ -189,6 +189,125 @@ class Controller:
     @property
     def reference_posture(self) -> Optional[F64]: ...
 
+class ConstrainedController:
+    """One of the eight laws with its command kept within joint limits (torque, velocity, position)."""
+
+    def __init__(
+        self,
+        law: str,
+        model: Model,
+        frame: str,
+        gains: Optional[Union[Mapping[str, Any], str]] = None,
+        pose: bool = False,
+        offset: Optional[F64] = None,
+        limits: Optional[Mapping[str, Any]] = None,
+        *,
+        torque: Optional[F64] = None,
+        velocity: Optional[F64] = None,
+        lower: Optional[F64] = None,
+        upper: Optional[F64] = None,
+        braking: Optional[Union[float, F64]] = None,
+    ) -> None: ...
+    def step(
+        self,
+        q: F64,
+        qdot: F64,
+        x_d: F64,
+        xdot_d: F64,
+        xddot_d: F64,
+        dt: float,
+        x: Optional[F64] = None,
+        xdot: Optional[F64] = None,
+        terms: Optional[Mapping[str, F64]] = None,
+    ) -> F64: ...
+    def reset(self) -> None: ...
+    @property
+    def was_constrained(self) -> bool: ...
+    @property
+    def acceleration_bounds(self) -> tuple[F64, F64]: ...
+    @property
+    def limits(self) -> dict[str, F64]: ...
+    @property
+    def law(self) -> str: ...
+    @property
+    def nv(self) -> int: ...
+    @property
+    def task_dim(self) -> int: ...
+    @property
+    def gains(self) -> dict[str, Any]: ...
+    @property
+    def task_error(self) -> F64: ...
+    @property
+    def report(self) -> dict[str, float]: ...
+
+class MetricLaw:
+    """The Gauss-principle law with metric W (inverse_inertia, inverse_inertia_squared, identity), ref. [16]."""
+
+    def __init__(
+        self,
+        metric: str,
+        model: Model,
+        frame: str,
+        nominal: str = "compensated_acceleration",
+        gains: Optional[Union[Mapping[str, Any], str]] = None,
+        pose: bool = False,
+        offset: Optional[F64] = None,
+    ) -> None: ...
+    def step(
+        self,
+        q: F64,
+        qdot: F64,
+        x_d: F64,
+        xdot_d: F64,
+        xddot_d: F64,
+        dt: float,
+        x: Optional[F64] = None,
+        xdot: Optional[F64] = None,
+        terms: Optional[Mapping[str, F64]] = None,
+    ) -> F64: ...
+    @property
+    def metric(self) -> str: ...
+    @property
+    def nominal(self) -> str: ...
+    @property
+    def nv(self) -> int: ...
+    @property
+    def task_dim(self) -> int: ...
+    @property
+    def gains(self) -> dict[str, Any]: ...
+    @property
+    def task_error(self) -> F64: ...
+    @property
+    def report(self) -> dict[str, float]: ...
+
+class TaskStack:
+    """Several tasks with strict priorities (position, pose, orientation, posture, user), highest first."""
+
+    def __init__(
+        self,
+        model: Model,
+        tasks: Sequence[Mapping[str, Any]],
+        level: str = "acceleration",
+        regularization: Optional[Union[Mapping[str, Any], str]] = None,
+    ) -> None: ...
+    def step(self, q: F64, qdot: F64, references: Sequence[Any], preference: Optional[F64] = None) -> F64: ...
+    @property
+    def task_errors(self) -> list[F64]: ...
+    @property
+    def acceleration(self) -> F64: ...
+    @property
+    def resolutions(self) -> list[dict[str, Any]]: ...
+    @property
+    def inertia_ridge(self) -> float: ...
+    @property
+    def tasks(self) -> list[dict[str, Any]]: ...
+    @property
+    def level(self) -> str: ...
+    @property
+    def task_dims(self) -> list[int]: ...
+    @property
+    def nv(self) -> int: ...
+
 class Robot:
     """A robot ready for experiments: the plant's model, the task frame and offset, the rest posture."""
 

@@ -1,9 +1,9 @@
 //! `taskspace._native`: the Rust side of the `taskspace` Python package.
 //!
 //! Thin bindings named after the Rust modules: [`model`] (`Model`, `Joint`, `Frame`), [`dynamics`] (one
-//! function per algorithm of `taskspace_dynamics`, same names), [`controllers`] (`Controller`), [`stack`] (`ConstrainedController`,
-//! `MetricLaw`, `TaskStack`: limits, the metric law, strict task priorities), [`sim`] (`Robot`,
-//! one experiment, the Table I runner), [`plant`] (`Plant`: the simulated robot for a controller written in
+//! function per algorithm of `taskspace_dynamics`, same names), [`controllers`] (`Controller`), [`stack`]
+//! (`ConstrainedController`, `MetricLaw`, `TaskStack`: limits, the metric law, strict task priorities), [`sim`]
+//! (`Robot`, one experiment, the Table I runner), [`plant`] (`Plant`: the simulated robot for a controller written in
 //! Python), [`trajectory`] (`Trajectory`: the references' `x_d, ẋ_d, ẍ_d`), [`gains`] (checking gains, gains by
 //! meaning), [`characterisation`] (the actuator bench and its replay against a log), [`excitation`] (the Fourier
 //! excitation designer), [`identification`] (the inertial-parameter estimators on arrays) and [`mcap_read`] (MCAP

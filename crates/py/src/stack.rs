@@ -177,6 +177,9 @@ fn run_step<'py>(
 // ---------------------------------------------------------------------------------------------------------------
 // ConstrainedController
 
+/// Two (n,) arrays: `(lo, hi)`.
+type ArrayPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
 const LIMIT_KEYS: [&str; 5] = ["torque", "velocity", "lower", "upper", "braking"];
 
 /// The limits of `ConstrainedController`: the model's URDF limits with `braking` 20 rad/s², each field replaced
@@ -318,7 +321,7 @@ impl PyConstrained {
 
     /// The joint acceleration bounds `(lo, hi)` (n,) of the last step, from the velocity and position limits.
     #[getter]
-    fn acceleration_bounds<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn acceleration_bounds<'py>(&self, py: Python<'py>) -> PyResult<ArrayPair<'py>> {
         let c = lock(&self.inner, "ConstrainedController", "acceleration_bounds")?;
         let (lo, hi) = c.acceleration_bounds();
         Ok((PyArray1::from_slice(py, lo), PyArray1::from_slice(py, hi)))

@@ -297,3 +297,20 @@ def test_bad_stacks_and_references_are_named(robot):
         stack.step(q, z, [pose, q, user], preference=np.zeros(2))
     with pytest.raises(err, match="not finite"):
         stack.step(np.full(n, np.nan), z, [pose, q, user])
+
+
+def test_the_priorities_example_runs_and_shows_the_priorities():
+    """examples/python/stack_priorities.py on a short figure-8: the orientation task below the position does not
+    disturb it (same error to a fraction of a millimetre), holds the orientation, and the posture gives way."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[3] / "examples" / "python" / "stack_priorities.py"
+    spec = importlib.util.spec_from_file_location("stack_priorities", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    results = example.main(["--period", "2"])
+    free, held = results["position"], results["position > orientation"]
+    assert held["position"][0] < 1e-3 and abs(held["position"][0] - free["position"][0]) < 2e-4
+    assert held["orientation"][0] < 0.25 * free["orientation"][0]
+    assert held["posture"][0] > free["posture"][0]

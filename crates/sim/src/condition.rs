@@ -110,6 +110,48 @@ pub struct Condition {
     /// An external push on a link (rapier only).
     #[serde(default)]
     pub push: Option<Push>,
+    /// Run the constrained variant of the law ([`taskspace_controllers::Constrained`]): its command made the
+    /// closest one, in the law's metric, that respects the joint limits. `None` (the default, and what every
+    /// preset has): the plain law, whose command the plant saturates after the fact. Absent from the JSON
+    /// when `None`, so the records of plain runs are those written before the option existed. A step whose limits
+    /// conflict (the QP is infeasible) gives no torque: the run ends there as a divergence whose reason starts
+    /// with `controller: no command respects the limits`, never as a success.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub constrained: Option<LimitConstraints>,
+}
+
+/// The limits a constrained run's law respects ([`Condition::constrained`]): the robot's URDF position and
+/// velocity limits, the torque limits the plant saturates at (the URDF efforts x
+/// [`PlantConfig::torque_limit_scale`], so a command within them is never clipped), and the deceleration kept in
+/// reserve to stop before a position limit ([`taskspace_controllers::Limits`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LimitConstraints {
+    /// The braking deceleration (rad/s²) of every joint, default [`LimitConstraints::DEFAULT_BRAKING`].
+    pub braking: f64,
+}
+
+impl LimitConstraints {
+    /// 20 rad/s²: a joint at the default arm's 3 rad/s velocity limit stops in 0.23 rad, about a tenth of a
+    /// shoulder's range, and every joint's effort limit gives it with gravity to spare (on the default arm at
+    /// rest: gravity torques below 6.5 N m and inertias below 0.6 kg m², so 20 rad/s² takes about 18 N m of a
+    /// shoulder's 100). A deceleration the torque limits
+    /// cannot produce makes the limits conflict near a position limit: the step reports an infeasible QP.
+    pub const DEFAULT_BRAKING: f64 = 20.0;
+
+    /// Checks the braking deceleration (finite, > 0).
+    pub fn validate(&self) -> Result<(), SimError> {
+        if !(self.braking.is_finite() && self.braking > 0.0) {
+            return Err(SimError::InvalidConfig(format!("constrained braking must be finite and > 0 rad/s², got {}", self.braking)));
+        }
+        Ok(())
+    }
+}
+
+impl Default for LimitConstraints {
+    fn default() -> Self {
+        LimitConstraints { braking: Self::DEFAULT_BRAKING }
+    }
 }
 
 impl Condition {
@@ -134,6 +176,7 @@ impl Condition {
             engine: Engine::Native,
             obstacle: None,
             push: None,
+            constrained: None,
         }
     }
 
@@ -156,6 +199,7 @@ impl Condition {
             engine: Engine::Native,
             obstacle: None,
             push: None,
+            constrained: None,
         }
     }
 
@@ -240,6 +284,7 @@ impl Condition {
             engine: Engine::Native,
             obstacle: None,
             push: None,
+            constrained: None,
         }
     }
 
@@ -274,6 +319,9 @@ impl Condition {
         }
         if let Some(p) = &self.push {
             p.validate()?;
+        }
+        if let Some(c) = &self.constrained {
+            c.validate()?;
         }
         if let ControllerModel::Identified { identification, .. } = &self.controller_model {
             identification.validate()?;

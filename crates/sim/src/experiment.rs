@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-use taskspace_controllers::{Gains, Law, StepInput, Task};
+use taskspace_controllers::{Constrained, Gains, Law, Limits, StepInput, Task, TaskController};
 use taskspace_dynamics::{frame_placement, gravity, Data, FrameId, Model, Transform};
 
 use crate::condition::{Condition, ControllerModel, Engine};
@@ -139,7 +139,7 @@ pub(crate) fn run_with_controller_model(
     let frame = robot.model.frame_id(&robot.task_frame)?;
     let offset = Vector3::from(robot.task_offset);
     let task = Task::Position { frame: robot.task_frame.clone(), offset: robot.task_offset };
-    let mut controller = config.law.build(controller_model, task, config.gains.clone())?;
+    let mut controller = build_controller(robot, config, controller_model, task)?;
 
     let dt = 1.0 / config.condition.control_rate_hz;
     let mut plant = build_plant(robot, &config.condition, &config.trajectory.scene_frame())?;
@@ -256,12 +256,33 @@ pub(crate) fn run_with_controller_model(
         config.condition.disturbance_end().map(|end| ContactMetrics::compute(&series, end, push_start, diverged.is_some()));
     let mut metrics = Metrics::compute(&series, trajectory.measurement_window(), diverged);
     metrics.limits = LimitMetrics::compute(&series, &robot.model);
+    metrics.torque_saturation = crate::metrics::torque_saturation(&series, &saturation_limits(robot, &config.condition));
     if metrics.diverged_at.is_none() {
         let effort: Vec<f64> = robot.model.joints().iter().map(|j| j.limits.effort).collect();
         metrics.high_frequency_effort = crate::metrics::high_frequency_effort(&series, &effort, trajectory.measurement_window());
     }
     Ok(RunResult { config: config.clone(), metrics, series, contact })
 }
+/// The law of `config`, or its constrained variant ([`Constrained`]) under a condition with
+/// [`crate::condition::Condition::constrained`]: the robot's URDF position and velocity limits, the torque limits
+/// at which the plant saturates ([`saturation_limits`]) and the condition's braking deceleration.
+fn build_controller(robot: &Robot, config: &ExperimentConfig, model: Model, task: Task) -> Result<Box<dyn TaskController + Send>, SimError> {
+    Ok(match &config.condition.constrained {
+        None => config.law.build(model, task, config.gains.clone())?,
+        Some(c) => {
+            let mut limits = Limits::from_model(&robot.model, c.braking);
+            limits.torque = saturation_limits(robot, &config.condition);
+            Box::new(Constrained::new(config.law, model, task, config.gains.clone(), limits)?)
+        }
+    })
+}
+
+/// Per joint, the torque at which the condition's plant clips the command: the URDF effort x
+/// [`crate::PlantConfig::torque_limit_scale`] (infinite without saturation).
+pub fn saturation_limits(robot: &Robot, condition: &Condition) -> Vec<f64> {
+    robot.model.joints().iter().map(|j| j.limits.effort * condition.plant.torque_limit_scale).collect()
+}
+
 /// The seed of the sensor noise of a run with `seed`: a different stream than the model error's.
 pub fn sensor_seed(seed: u64) -> u64 {
     seed.wrapping_add(0x5e45_0125)

@@ -60,11 +60,11 @@ pub mod trajectory;
 
 pub use actuator::{replay_actuator, ActuatorConfig, HydraulicConfig, HydraulicSignals, RecordedRun, ServoDesign};
 pub use characterisation::{characterise, BenchConfig, Characterisation, Load};
-pub use condition::{Condition, ControllerModel, Engine};
+pub use condition::{Condition, ControllerModel, Engine, LimitConstraints};
 pub use contact::{ContactMetrics, Obstacle, Push};
 pub use error::SimError;
 pub use experiment::{
-    run_experiment, DivergenceLimits, ExperimentConfig, RunResult, DIVERGENCE_ERROR_FACTOR, DIVERGENCE_MIN_SIZE, DIVERGENCE_SPEED,
+    run_experiment, saturation_limits, DivergenceLimits, ExperimentConfig, RunResult, DIVERGENCE_ERROR_FACTOR, DIVERGENCE_MIN_SIZE, DIVERGENCE_SPEED,
     DIVERGENCE_SPEED_FACTOR,
 };
 pub use limits::{LimitExcess, LimitMetrics};

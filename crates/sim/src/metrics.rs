@@ -96,6 +96,12 @@ pub struct Metrics {
     /// (see [`crate::limits`]); absent in results written before it was recorded.
     #[serde(default)]
     pub limits: LimitMetrics,
+    /// Torque saturation: the fraction of the control periods, over the whole run like `limits`, in which the
+    /// plant clipped the command (some joint's `|τ_cmd|` beyond the URDF effort x the plant's
+    /// `torque_limit_scale`; see [`torque_saturation`]). 0 for a run that never saturated, and for results
+    /// written before it was recorded.
+    #[serde(default)]
+    pub torque_saturation: f64,
 }
 
 impl Metrics {
@@ -111,6 +117,7 @@ impl Metrics {
             diverged_at,
             divergence,
             limits: LimitMetrics::default(),
+            torque_saturation: 0.0,
         }
     }
 
@@ -152,8 +159,21 @@ impl Metrics {
             diverged_at,
             divergence,
             limits: LimitMetrics::default(),
+            torque_saturation: 0.0,
         }
     }
+}
+
+/// The fraction of the rows of `series` (control periods, each command held for one) in which some joint's
+/// commanded torque lies beyond `limits` (N m, one per joint: where the plant clips it; an infinite limit
+/// never clips); 0 for an empty series.
+pub fn torque_saturation(series: &TimeSeries, limits: &[f64]) -> f64 {
+    let (n, rows) = (series.joints, series.len());
+    if rows == 0 || n == 0 {
+        return 0.0;
+    }
+    let clipped = series.tau_cmd.chunks_exact(n).take(rows).filter(|row| row.iter().zip(limits).any(|(t, l)| t.abs() > *l)).count();
+    clipped as f64 / rows as f64
 }
 
 /// The cut-off (Hz) of the high-pass of [`high_frequency_effort`]: above the figure-8's content (its fastest

@@ -235,6 +235,16 @@ mod tests {
     }
 
     #[test]
+    fn torque_saturation_is_the_fraction_of_rows_with_a_clipped_joint() {
+        // 2 of 4 rows beyond a limit (the second row exactly at it is not clipped); an infinite limit never clips.
+        let rows = [[1.0, 0.0], [2.0, -5.0], [-2.5, 0.0], [0.0, 6.0]];
+        let s = TimeSeries { joints: 2, t: vec![0.0, 0.002, 0.004, 0.006], tau_cmd: rows.concat(), ..TimeSeries::default() };
+        assert_eq!(torque_saturation(&s, &[2.0, 5.0]), 0.5);
+        assert_eq!(torque_saturation(&s, &[f64::INFINITY, f64::INFINITY]), 0.0);
+        assert_eq!(torque_saturation(&TimeSeries::default(), &[]), 0.0);
+    }
+
+    #[test]
     fn the_high_pass_keeps_chatter_and_removes_the_motion() {
         let w = |hz: f64| 2.0 * std::f64::consts::PI * hz;
         // joint 0: gravity plus a slow motion, joint 1: a 100 Hz chatter of 2 N m on a constant

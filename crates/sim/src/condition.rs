@@ -24,6 +24,9 @@
 //!   the measured angle through a 50 Hz first-order low-pass (no velocity sensor), and one control period of
 //!   computation and transport delay.
 //!
+//! Any condition can run the laws constrained ([`Condition::constrained`], off in every preset): the command of
+//! the law made the closest one that respects the joint limits, instead of saturated by the plant.
+//!
 //! Every number is a field with the value written below, and each can be overridden (CLI flags, Python
 //! keyword arguments, or the JSON of a saved result).
 
